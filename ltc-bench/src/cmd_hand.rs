@@ -1,0 +1,214 @@
+//! `ltc-bench hand-fk` and `ltc-bench bench hand`: the Shadow-style hand's kinematics and its stepping throughput,
+//! beside MuJoCo stepping the same two-hand scene (`shared/peers/mujoco_two_hands.py`) in the same run.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use ltc_envs::hand::{compare_to_reference, BaseMode, HandConfig, HandModel, HandScene, NUM_JOINTS, SceneKind, ServoModel, SolverConfig, fingertip_sites_forearm};
+use serde_json::json;
+
+/// `ltc-bench hand-fk <HAND_FILE> --joints q0,...,q23`.
+#[derive(Args, Debug, Clone)]
+pub struct HandFkArgs {
+    /// MJCF hand file; `embedded` for the built-in `ltc-envs/assets/shadow_hand.xml`.
+    pub hand_file: String,
+    /// 24 joint angles in rad, comma separated, in model order (WRJ1, WRJ0, FFJ3 ... THJ0).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub joints: Vec<f32>,
+}
+
+/// Prints the five fingertip site positions (ff, mf, rf, lf, th) in metres in the forearm frame as JSON.
+pub fn run_hand_fk(args: &HandFkArgs) -> Result<()> {
+    if args.joints.len() != NUM_JOINTS {
+        bail!("--joints needs {NUM_JOINTS} comma-separated angles, got {}", args.joints.len());
+    }
+    let model = if args.hand_file == "embedded" {
+        HandModel::embedded()?
+    } else {
+        HandModel::load(Some(std::path::Path::new(&args.hand_file)))?
+    };
+    let tips = fingertip_sites_forearm(&model, &args.joints)?;
+    let names = ["ff", "mf", "rf", "lf", "th"];
+    let mut obj = serde_json::Map::new();
+    for (n, p) in names.iter().zip(tips.iter()) {
+        obj.insert((*n).to_string(), json!([p.x, p.y, p.z]));
+    }
+    let out = json!({ "hand_file": model.source().display().to_string(), "frame": "forearm", "unit": "m", "tips": obj });
+    writeln!(std::io::stdout().lock(), "{out}")?;
+    Ok(())
+}
+
+/// `ltc-bench bench hand`: control steps per second of one hand and of two facing hands with a free box.
+#[derive(Args, Debug, Clone)]
+pub struct BenchHandArgs {
+    /// Seconds of stepping per run.
+    #[arg(long, default_value_t = 3.0)]
+    pub seconds: f64,
+    /// Runs per case; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Base of the hands: `fixed` (like the MuJoCo peer's mounted hands) or `free` (the catch tasks).
+    #[arg(long, default_value = "fixed")]
+    pub base: String,
+    /// Physics steps per 1/60 s control step.
+    #[arg(long)]
+    pub substeps: Option<usize>,
+    /// rapier `num_solver_iterations`.
+    #[arg(long)]
+    pub solver_iters: Option<usize>,
+    /// rapier `num_internal_pgs_iterations`.
+    #[arg(long)]
+    pub pgs_iters: Option<usize>,
+    /// Servo realisation: `spring` (implicit joint springs, default) or `motor` (rapier joint motors).
+    #[arg(long, default_value = "spring")]
+    pub servo: String,
+    /// Keep the joints' `frictionloss` rows.
+    #[arg(long)]
+    pub frictionloss: bool,
+    /// CCD on the box.
+    #[arg(long)]
+    pub ccd: bool,
+    /// Only the listed cases (comma separated from `one_hand,rest,flight`).
+    #[arg(long, value_delimiter = ',')]
+    pub cases: Vec<String>,
+    /// Also run `shared/peers/mujoco_two_hands.py` in the same run and print the ratio.
+    #[arg(long)]
+    pub mujoco: bool,
+    /// Python of the peers venv (made by `shared/peers/setup.sh mujoco`). Default `~/.cache/ltc-peers/venv/bin/python`.
+    #[arg(long)]
+    pub mujoco_python: Option<PathBuf>,
+    /// The peer script. Default `<workspace>/../shared/peers/mujoco_two_hands.py`.
+    #[arg(long)]
+    pub mujoco_script: Option<PathBuf>,
+    /// Also measure accuracy against a reference of 4 solver iterations at 2 × 1/120 s (tracking error, wrist sag).
+    #[arg(long)]
+    pub accuracy: bool,
+}
+
+impl BenchHandArgs {
+    fn hand_config(&self) -> Result<HandConfig> {
+        let base = match self.base.as_str() {
+            "fixed" => BaseMode::Fixed,
+            "free" => BaseMode::Free,
+            other => bail!("--base must be fixed or free, got {other:?}"),
+        };
+        let servo = match self.servo.as_str() {
+            "spring" => ServoModel::Spring,
+            "motor" => ServoModel::Motor,
+            other => bail!("--servo must be spring or motor, got {other:?}"),
+        };
+        let d = SolverConfig::default();
+        let solver = SolverConfig {
+            substeps: self.substeps.unwrap_or(d.substeps),
+            num_solver_iterations: self.solver_iters.unwrap_or(d.num_solver_iterations),
+            num_internal_pgs_iterations: self.pgs_iters.unwrap_or(d.num_internal_pgs_iterations),
+            ..d
+        };
+        Ok(HandConfig { base, servo, joint_frictionloss: self.frictionloss, solver, ..HandConfig::default() })
+    }
+}
+
+/// The cases of the bench: (name, scene, relaunch period in control steps).
+const CASES: [(&str, SceneKind, usize); 3] =
+    [("one_hand", SceneKind::OneHand, 0), ("rest", SceneKind::TwoHandsRest, 0), ("flight", SceneKind::TwoHandsFlight, 15)];
+
+/// One timed run: random targets every control step, like the peer. Returns (control steps/s, finite).
+fn timed_run(model: &HandModel, cfg: &HandConfig, kind: SceneKind, relaunch: usize, secs: f64, ccd: bool) -> Result<(f64, bool)> {
+    let mut scene = HandScene::new(model, cfg, kind)?;
+    scene.set_object_ccd(ccd);
+    let mut rng = HandScene::rng(0);
+    for _ in 0..100 {
+        scene.step();
+    }
+    let t0 = Instant::now();
+    let mut n = 0usize;
+    while t0.elapsed().as_secs_f64() < secs {
+        for _ in 0..50 {
+            scene.random_targets(&mut rng)?;
+            if relaunch > 0 && n % relaunch == 0 {
+                scene.relaunch_object();
+            }
+            scene.step();
+            n += 1;
+        }
+    }
+    Ok((n as f64 / t0.elapsed().as_secs_f64(), scene.is_finite()))
+}
+
+/// Runs the bench and prints JSON lines.
+pub fn run_bench_hand(args: &BenchHandArgs) -> Result<()> {
+    let cfg = args.hand_config()?;
+    let model = HandModel::load(cfg.hand_file.as_deref())?;
+    let mut out = std::io::stdout().lock();
+    let mut rapier = Vec::new();
+    for (name, kind, relaunch) in CASES {
+        if !args.cases.is_empty() && !args.cases.iter().any(|c| c == name) {
+            continue;
+        }
+        let mut rs = Vec::with_capacity(args.runs.max(1));
+        let mut finite = true;
+        for _ in 0..args.runs.max(1) {
+            let (r, ok) = timed_run(&model, &cfg, kind, relaunch, args.seconds, args.ccd)?;
+            rs.push(r);
+            finite &= ok;
+        }
+        rs.sort_by(f64::total_cmp);
+        let median = rs[rs.len() / 2];
+        rapier.push((name, median));
+        let line = json!({
+            "system": "rapier3d 0.36 (ltc hand)", "case": name, "ctrl": "random", "hands": if kind == SceneKind::OneHand { 1 } else { 2 },
+            "base": args.base, "env_steps_per_s": median, "us_per_env_step": 1e6 / median, "runs": rs,
+            "stat": format!("median of {}", rs.len()), "control_hz": 60, "solver": cfg.solver,
+            "servo": args.servo, "frictionloss": cfg.joint_frictionloss, "box_ccd": args.ccd, "threads": 1, "finite": finite,
+        });
+        writeln!(out, "{line}")?;
+    }
+    if args.accuracy {
+        let acc = compare_to_reference(&model, &cfg, 8, 0)?;
+        writeln!(out, "{}", json!({ "accuracy": acc, "base": args.base }))?;
+    }
+    if args.mujoco {
+        run_mujoco(args, &rapier, &mut out)?;
+    }
+    Ok(())
+}
+
+fn run_mujoco(args: &BenchHandArgs, rapier: &[(&str, f64)], out: &mut impl Write) -> Result<()> {
+    let python = match &args.mujoco_python {
+        Some(p) => p.clone(),
+        None => PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cache/ltc-peers/venv/bin/python"),
+    };
+    let script = args
+        .mujoco_script
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/peers/mujoco_two_hands.py"));
+    let res = std::process::Command::new(&python)
+        .arg(&script)
+        .arg("--seconds")
+        .arg(args.seconds.to_string())
+        .arg("--runs")
+        .arg(args.runs.max(1).to_string())
+        .output()
+        .with_context(|| format!("running {} {} (make the venv with shared/peers/setup.sh mujoco)", python.display(), script.display()))?;
+    if !res.status.success() {
+        bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&res.stderr));
+    }
+    for line in String::from_utf8_lossy(&res.stdout).lines() {
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else { continue };
+        writeln!(out, "{v}")?;
+        let (Some(case), Some(ctrl), Some(sps)) = (v["case"].as_str(), v["ctrl"].as_str(), v["env_steps_per_s"].as_f64()) else {
+            continue;
+        };
+        if ctrl != "random" {
+            continue;
+        }
+        if let Some((_, r)) = rapier.iter().find(|(n, _)| *n == case) {
+            let ratio = json!({ "ratio": "rapier / mujoco", "case": case, "ctrl": ctrl, "rapier": r, "mujoco": sps, "value": r / sps, "base": args.base });
+            writeln!(out, "{ratio}")?;
+        }
+    }
+    Ok(())
+}

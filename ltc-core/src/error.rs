@@ -1,0 +1,60 @@
+//! Errors of the core crate.
+
+use std::path::PathBuf;
+
+/// Errors raised by core utilities (recorders, file writes, estimator registry, environment checks).
+#[derive(Debug, thiserror::Error)]
+pub enum CoreError {
+    /// An I/O operation on `path` failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder involved.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A CSV file could not be read or written.
+    #[error("{path}: {source}")]
+    Csv {
+        /// The CSV file.
+        path: PathBuf,
+        /// The underlying error.
+        source: csv::Error,
+    },
+    /// A name did not match any registered item.
+    #[error("unknown {kind} `{name}`; allowed values: {allowed}")]
+    UnknownName {
+        /// What kind of thing was looked up (for example "advantage estimator").
+        kind: &'static str,
+        /// The name that was asked for.
+        name: String,
+        /// The allowed names, comma separated.
+        allowed: String,
+    },
+    /// Arrays passed together had inconsistent lengths.
+    #[error("shape mismatch: {0}")]
+    Shape(String),
+    /// An environment failed a conformance check.
+    #[error("environment check failed: {0}")]
+    EnvCheck(String),
+    /// A recorder was asked to write a row whose columns do not match its header.
+    #[error("{path}: row has columns {got:?}, but the file's header is {expected:?}")]
+    Columns {
+        /// The CSV file.
+        path: PathBuf,
+        /// The header of the existing file.
+        expected: Vec<String>,
+        /// The columns of the rejected row.
+        got: Vec<String>,
+    },
+}
+
+/// Result alias for [`CoreError`].
+pub type CoreResult<T> = Result<T, CoreError>;
+
+impl CoreError {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io { path: path.into(), source }
+    }
+}

@@ -1,0 +1,76 @@
+//! Atomic file writes: write to a temporary sibling, flush, then rename over the final path, so a crash never leaves
+//! a half-written checkpoint or CSV behind.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::{CoreError, CoreResult};
+
+fn tmp_sibling(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(format!(".{}.tmp", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// Writes `bytes` to `path` atomically (temporary file + rename). Creates the parent folder if needed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CoreResult<()> {
+    write_atomic_with(path, |tmp| {
+        let mut f = fs::File::create(tmp).map_err(|e| CoreError::io(tmp, e))?;
+        f.write_all(bytes).map_err(|e| CoreError::io(tmp, e))?;
+        f.sync_all().map_err(|e| CoreError::io(tmp, e))
+    })
+}
+
+/// Calls `write` with a temporary path next to `path`, then renames the result over `path`. Use this for writers
+/// that insist on creating the file themselves (for example a tensor store). The temporary file is removed if
+/// `write` fails.
+pub fn write_atomic_with<E>(path: &Path, write: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E>
+where
+    E: From<CoreError>,
+{
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(|e| CoreError::io(parent, e))?;
+    }
+    let tmp = tmp_sibling(path);
+    if tmp.exists() {
+        fs::remove_file(&tmp).map_err(|e| CoreError::io(&tmp, e))?;
+    }
+    if let Err(e) = write(&tmp) {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    fs::rename(&tmp, path).map_err(|e| CoreError::io(path, e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_content_and_leaves_no_temp() {
+        let dir = std::env::temp_dir().join(format!("ltc-fsutil-{}", std::process::id()));
+        let p = dir.join("a").join("x.txt");
+        write_atomic(&p, b"one").expect("first write");
+        write_atomic(&p, b"two").expect("second write");
+        assert_eq!(fs::read(&p).expect("read"), b"two");
+        let names: Vec<_> = fs::read_dir(p.parent().expect("parent")).expect("ls").collect();
+        assert_eq!(names.len(), 1);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn failed_writer_keeps_old_file() {
+        let dir = std::env::temp_dir().join(format!("ltc-fsutil-fail-{}", std::process::id()));
+        let p = dir.join("y.txt");
+        write_atomic(&p, b"keep").expect("write");
+        let r: Result<(), CoreError> = write_atomic_with(&p, |tmp| {
+            fs::write(tmp, b"partial").map_err(|e| CoreError::io(tmp, e))?;
+            Err(CoreError::Shape("boom".into()))
+        });
+        assert!(r.is_err());
+        assert_eq!(fs::read(&p).expect("read"), b"keep");
+        let _ = fs::remove_dir_all(dir);
+    }
+}

@@ -1,0 +1,157 @@
+//! N environments stepped together, with automatic reset.
+//!
+//! After a step, [`VecEnv::obs`] holds the observation each environment will act on next (the first observation of
+//! a new episode where one ended), while [`VecStep::final_obs`] holds the true next observation of every
+//! environment, so values bootstrap correctly on truncation.
+
+use rayon::prelude::*;
+
+use crate::env::{Env, EnvSpec, StepOutcome};
+use crate::error::{CoreError, CoreResult};
+use crate::seed::derive_seed;
+
+/// A finished episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeRecord {
+    /// Index of the environment that ran it.
+    pub env_index: usize,
+    /// Undiscounted return.
+    pub episode_return: f64,
+    /// Number of steps.
+    pub length: usize,
+    /// Success as the task defines it (the last step's flag), where it defines one.
+    pub success: Option<bool>,
+    /// Whether it ended by termination (`true`) or truncation (`false`).
+    pub terminated: bool,
+}
+
+/// The result of stepping all environments once.
+#[derive(Debug, Clone, Default)]
+pub struct VecStep {
+    /// Rewards, one per environment.
+    pub rewards: Vec<f32>,
+    /// Termination flags.
+    pub terminated: Vec<bool>,
+    /// Truncation flags.
+    pub truncated: Vec<bool>,
+    /// The true next observation of every environment (`num_envs × obs_dim`, row-major), before any reset.
+    pub final_obs: Vec<f32>,
+    /// Episodes that ended in this step.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+struct Slot {
+    env: Box<dyn Env>,
+    ret: f64,
+    len: usize,
+}
+
+/// A vector of environments with identical specs.
+pub struct VecEnv {
+    slots: Vec<Slot>,
+    spec: EnvSpec,
+    obs: Vec<f32>,
+    parallel: bool,
+    last: VecStep,
+    outcomes: Vec<StepOutcome>,
+}
+
+impl VecEnv {
+    /// Wraps `envs` (at least one, all with the same dimensions). With `parallel`, steps run on rayon's current pool.
+    pub fn new(envs: Vec<Box<dyn Env>>, parallel: bool) -> CoreResult<Self> {
+        let first = envs.first().ok_or_else(|| CoreError::Shape("VecEnv needs at least one environment".into()))?;
+        let spec = first.spec().clone();
+        for (i, e) in envs.iter().enumerate() {
+            let s = e.spec();
+            if s.obs_dim != spec.obs_dim || s.act_dim != spec.act_dim {
+                return Err(CoreError::Shape(format!(
+                    "environment {i} has dims ({}, {}) but environment 0 has ({}, {})",
+                    s.obs_dim, s.act_dim, spec.obs_dim, spec.act_dim
+                )));
+            }
+        }
+        let n = envs.len();
+        let slots = envs.into_iter().map(|env| Slot { env, ret: 0.0, len: 0 }).collect();
+        Ok(Self {
+            slots,
+            obs: vec![0.0; n * spec.obs_dim],
+            spec,
+            parallel,
+            last: VecStep::default(),
+            outcomes: vec![StepOutcome::default(); n],
+        })
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The shared spec (that of environment 0).
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// Current observations, `num_envs × obs_dim`, row-major.
+    pub fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// Resets every environment; environment `i` is seeded with `derive_seed(seed, "env", i)`.
+    pub fn reset(&mut self, seed: u64) -> &[f32] {
+        let d = self.spec.obs_dim;
+        for (i, (slot, o)) in self.slots.iter_mut().zip(self.obs.chunks_mut(d)).enumerate() {
+            slot.env.reset(Some(derive_seed(seed, "env", i as u64)), o);
+            slot.ret = 0.0;
+            slot.len = 0;
+        }
+        &self.obs
+    }
+
+    /// Steps every environment with its row of `actions` (`num_envs × act_dim`), resets finished ones and returns
+    /// the step's data. Environments continue their own random streams across resets.
+    pub fn step(&mut self, actions: &[f32]) -> CoreResult<&VecStep> {
+        let (n, d, a) = (self.slots.len(), self.spec.obs_dim, self.spec.act_dim);
+        if actions.len() != n * a {
+            return Err(CoreError::Shape(format!("actions have length {}, expected {n} × {a}", actions.len())));
+        }
+        let last = &mut self.last;
+        last.final_obs.resize(n * d, 0.0);
+        let work = |((slot, out), (act, fin)): ((&mut Slot, &mut StepOutcome), (&[f32], &mut [f32]))| {
+            *out = slot.env.step(act, fin);
+        };
+        let pairs = self.slots.iter_mut().zip(self.outcomes.iter_mut());
+        let data = actions.chunks(a).zip(last.final_obs.chunks_mut(d));
+        if self.parallel && n > 1 {
+            let pairs: Vec<_> = pairs.zip(data).collect();
+            pairs.into_par_iter().for_each(work);
+        } else {
+            pairs.zip(data).for_each(work);
+        }
+        last.rewards.clear();
+        last.terminated.clear();
+        last.truncated.clear();
+        last.episodes.clear();
+        self.obs.copy_from_slice(&last.final_obs);
+        for (i, (slot, out)) in self.slots.iter_mut().zip(&self.outcomes).enumerate() {
+            slot.ret += f64::from(out.reward);
+            slot.len += 1;
+            last.rewards.push(out.reward);
+            last.terminated.push(out.terminated);
+            last.truncated.push(out.truncated && !out.terminated);
+            if out.terminated || out.truncated {
+                last.episodes.push(EpisodeRecord {
+                    env_index: i,
+                    episode_return: slot.ret,
+                    length: slot.len,
+                    success: out.info.success,
+                    terminated: out.terminated,
+                });
+                slot.ret = 0.0;
+                slot.len = 0;
+                slot.env.reset(None, &mut self.obs[i * d..(i + 1) * d]);
+            }
+        }
+        Ok(&self.last)
+    }
+}

@@ -1,0 +1,254 @@
+//! The loaded catalog: every object of `objects.train` and `objects.test` with its collider shape, extents, shape
+//! class and 2-D feature, plus the env-to-object assignment of META training.
+
+use std::path::PathBuf;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::geometry::{ColliderBuilder, SharedShape};
+use rapier3d::math::Vector;
+use rapier3d::parry::mass_properties::MassProperties;
+use rapier3d::parry::shape::ConvexPolyhedron;
+
+use super::config::{ObjectSource, ObjectsConfig, SplitSelection};
+use super::embedded::embedded_pieces;
+use super::error::{ObjectError, ObjectResult};
+use super::features::{GeometricDescriptor, ShapeClass, ShapeEncoder, ShapeFeatures, fit_shape_features, sample_surface};
+use super::geometry::{bounds, hulls, recentre, shape_from_hulls, surface_of_hulls};
+use super::mesh::load_model_pieces;
+use super::randomization::ObjectParams;
+use super::table::{Split, find_spec, known_names};
+
+/// Density used for the nominal (uniform-density) mass properties, kg/m³. Only the centre of mass and the shape of
+/// the inertia are used; randomization overrides mass and inertia.
+pub const NOMINAL_DENSITY: f32 = 1000.0;
+
+/// One object of the catalog.
+#[derive(Debug, Clone)]
+pub struct CatalogObject {
+    /// Paper name (`banana`).
+    pub name: String,
+    /// Model folder of the collection (`plastic_banana`).
+    pub model: String,
+    /// Train or test.
+    pub split: Split,
+    /// Where the shape came from.
+    pub source: ObjectSource,
+    /// The collision mesh read (mesh source only).
+    pub path: Option<PathBuf>,
+    /// Collider shape at scale 1: one convex hull or a compound of convex hulls, centred at its bounding-box centre
+    /// (the collection's fruit meshes have their origin at the bottom; the catalog re-centres them).
+    pub shape: SharedShape,
+    /// Bounding-box extents along x, y, z at scale 1, metres.
+    pub extents: [f32; 3],
+    /// Number of convex pieces.
+    pub num_pieces: usize,
+    /// Shape class from the clustering.
+    pub class: ShapeClass,
+    /// The 2-D shape feature (observation dims 422–423).
+    pub feature: [f32; 2],
+    /// The surface points the feature was computed from (object frame, metres).
+    pub surface_points: Vec<[f32; 3]>,
+    hull_points: Vec<Vec<Vector>>,
+}
+
+impl CatalogObject {
+    /// The convex pieces as shapes, scaled uniformly by `scale` (rebuilds the hulls; cache per scale if hot).
+    pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
+        self.hull_points
+            .iter()
+            .filter_map(|p| ConvexPolyhedron::from_convex_hull(&p.iter().map(|v| *v * scale).collect::<Vec<_>>()))
+            .map(SharedShape::new)
+            .collect()
+    }
+
+    /// [`CatalogObject::shape`] scaled uniformly by `scale` (one hull or a compound; for queries and rendering —
+    /// attach [`CatalogObject::colliders`] to bodies instead, see there).
+    pub fn scaled_shape(&self, scale: f32) -> SharedShape {
+        if (scale - 1.0).abs() < 1e-7 {
+            return self.shape.clone();
+        }
+        let scaled: Vec<ConvexPolyhedron> = self
+            .hull_points
+            .iter()
+            .filter_map(|p| ConvexPolyhedron::from_convex_hull(&p.iter().map(|v| *v * scale).collect::<Vec<_>>()))
+            .collect();
+        shape_from_hulls(&scaled)
+    }
+
+    /// Uniform-density mass properties at scale 1 ([`NOMINAL_DENSITY`]).
+    pub fn nominal_mass_properties(&self) -> MassProperties {
+        self.shape.mass_properties(NOMINAL_DENSITY)
+    }
+
+    /// The colliders of one instance, to attach to one rigid body (e.g. [`ObjectsConfig::body_builder`]) at identity
+    /// local pose: one collider per convex piece, scaled by `params.scale`, with `params.friction`; the first carries
+    /// the whole mass properties ([`ObjectParams::mass_properties`]), the others have density 0.
+    ///
+    /// Why not one compound collider: in rapier 0.36.1 a body whose compound has pieces at different heights comes
+    /// to rest with the lower pieces sunk into a supporting box (a two-box compound with an 8 mm height step sinks
+    /// 3.2 mm; the scissors 5 mm), while the same pieces as separate colliders of the body rest exactly on it
+    /// (`tests/objects_physics.rs` checks the latter).
+    pub fn colliders(&self, params: &ObjectParams) -> Vec<ColliderBuilder> {
+        let mp = params.mass_properties(&self.nominal_mass_properties());
+        self.scaled_pieces(params.scale)
+            .into_iter()
+            .enumerate()
+            .map(|(i, shape)| {
+                let b = ColliderBuilder::new(shape).friction(params.friction);
+                if i == 0 { b.mass_properties(mp) } else { b.density(0.0) }
+            })
+            .collect()
+    }
+}
+
+/// All objects of the configured lists, with their shape features.
+#[derive(Debug, Clone)]
+pub struct ObjectCatalog {
+    objects: Vec<CatalogObject>,
+    features: ShapeFeatures,
+    selected: Vec<usize>,
+}
+
+fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<(Vec<Vec<Vector>>, String, Option<PathBuf>)> {
+    let spec = find_spec(name).ok_or_else(|| {
+        ltc_core::ConfigError::new("objects", format!("unknown object `{name}`; allowed: {}", known_names()))
+    })?;
+    match cfg.source {
+        ObjectSource::Embedded => Ok((embedded_pieces(spec), spec.model.to_string(), None)),
+        ObjectSource::Dir => {
+            let (mut pieces, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
+            recentre(&mut pieces);
+            Ok((pieces, spec.model.to_string(), Some(info.collision_mesh)))
+        }
+    }
+}
+
+impl ObjectCatalog {
+    /// Validates `cfg`, builds (embedded) or loads (dir) every object of `cfg.train` and `cfg.test`, samples
+    /// `cfg.feature_points` surface points per object (seed `cfg.feature_seed`) and fits the shape features with
+    /// the [`GeometricDescriptor`].
+    pub fn load(cfg: &ObjectsConfig) -> ObjectResult<ObjectCatalog> {
+        Self::load_with_encoder(cfg, &GeometricDescriptor::default())
+    }
+
+    /// [`ObjectCatalog::load`] with another shape encoder.
+    pub fn load_with_encoder(cfg: &ObjectsConfig, encoder: &dyn ShapeEncoder) -> ObjectResult<ObjectCatalog> {
+        cfg.validate()?;
+        let names: Vec<(String, Split)> = cfg
+            .train
+            .iter()
+            .map(|n| (n.clone(), Split::Train))
+            .chain(cfg.test.iter().map(|n| (n.clone(), Split::Test)))
+            .collect();
+        let mut objects = Vec::with_capacity(names.len());
+        for (i, (name, split)) in names.iter().enumerate() {
+            let (pieces, model, path) = build_pieces(cfg, name)?;
+            let hs = hulls(name, &pieces)?;
+            let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
+            let (lo, hi) = bounds(&hull_points);
+            let mut rng = ChaCha8Rng::seed_from_u64(ltc_core::derive_seed(cfg.feature_seed, "object-surface", i as u64));
+            let surface_points = sample_surface(&surface_of_hulls(&hs), &hs, cfg.feature_points, &mut rng);
+            if surface_points.len() < cfg.feature_points / 2 {
+                return Err(ObjectError::Features(format!("object `{name}`: only {} surface points", surface_points.len())));
+            }
+            objects.push(CatalogObject {
+                name: name.clone(),
+                model,
+                split: *split,
+                source: cfg.source,
+                path,
+                shape: shape_from_hulls(&hs),
+                extents: (hi - lo).to_array(),
+                num_pieces: hs.len(),
+                class: ShapeClass::Regular,
+                feature: [0.0; 2],
+                surface_points,
+                hull_points,
+            });
+        }
+        let points: Vec<Vec<[f32; 3]>> = objects.iter().map(|o| o.surface_points.clone()).collect();
+        let is_train: Vec<bool> = objects.iter().map(|o| o.split == Split::Train).collect();
+        let features = fit_shape_features(&points, &is_train, encoder).map_err(ObjectError::Features)?;
+        for (o, (f, c)) in objects.iter_mut().zip(features.features.iter().zip(&features.classes)) {
+            o.feature = *f;
+            o.class = *c;
+        }
+        let selected_names = cfg.selected_names();
+        let selected = (0..objects.len()).filter(|&i| selected_names.contains(&objects[i].name)).collect();
+        tracing::info!(source = cfg.source.as_str(), objects = objects.len(), "object catalog loaded");
+        Ok(ObjectCatalog { objects, features, selected })
+    }
+
+    /// All objects: the training list first, then the test list, in config order.
+    pub fn objects(&self) -> &[CatalogObject] {
+        &self.objects
+    }
+
+    /// The object called `name`.
+    pub fn get(&self, name: &str) -> Option<&CatalogObject> {
+        self.objects.iter().find(|o| o.name == name)
+    }
+
+    /// Index (into [`ObjectCatalog::objects`]) of the object called `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.name == name)
+    }
+
+    /// The fitted shape-feature model (descriptors, PCA, classes).
+    pub fn features(&self) -> &ShapeFeatures {
+        &self.features
+    }
+
+    /// Indices of the objects the config selects (`objects.split`, restricted by `objects.only`).
+    pub fn selected(&self) -> &[usize] {
+        &self.selected
+    }
+
+    /// Indices of the objects of `split`.
+    pub fn split_indices(&self, split: SplitSelection) -> Vec<usize> {
+        (0..self.objects.len()).filter(|&i| split.contains(self.objects[i].split)).collect()
+    }
+
+    /// META assignment of `num_envs` envs to the objects of `split`: contiguous, balanced blocks in object order
+    /// (env `e` gets object `⌊e·n / num_envs⌋` of the split's `n`), so `num_envs = n × envs_per_object` gives each
+    /// object exactly `envs_per_object` envs. Returns indices into [`ObjectCatalog::objects`].
+    pub fn assign_objects(&self, split: SplitSelection, num_envs: usize) -> Vec<usize> {
+        assign_blocks(&self.split_indices(split), num_envs)
+    }
+
+    /// META assignment over the configured selection with `envs_per_object` envs each.
+    pub fn assign_selected(&self, envs_per_object: usize) -> Vec<usize> {
+        assign_blocks(&self.selected, self.selected.len() * envs_per_object)
+    }
+}
+
+/// Contiguous balanced blocks: element `e` of the result is `items[⌊e·n / num_envs⌋]`.
+pub fn assign_blocks(items: &[usize], num_envs: usize) -> Vec<usize> {
+    let n = items.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    if num_envs < n {
+        tracing::warn!(num_envs, objects = n, "fewer envs than objects: some objects get no env");
+    }
+    (0..num_envs).map(|e| items[e * n / num_envs]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_are_balanced_and_contiguous() {
+        assert_eq!(assign_blocks(&[4, 7, 9], 6), vec![4, 4, 7, 7, 9, 9]);
+        let a = assign_blocks(&[0, 1, 2], 10);
+        assert_eq!(a.len(), 10);
+        for k in 0..3 {
+            let c = a.iter().filter(|&&x| x == k).count();
+            assert!((3..=4).contains(&c));
+        }
+        assert!(a.windows(2).all(|w| w[0] <= w[1]));
+        assert!(assign_blocks(&[], 5).is_empty());
+    }
+}

@@ -1,0 +1,367 @@
+//! `[objects]`: which objects, from which source, how they are randomized and disturbed.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use ltc_core::{ConfigError, check_range};
+use serde::{Deserialize, Serialize};
+
+use super::table::{Split, default_names, find_spec, known_names};
+
+/// Where the collision shapes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectSource {
+    /// Built in code from the measured bounding boxes (works on a fresh machine with no files).
+    #[default]
+    Embedded,
+    /// Loaded from a copy of the pybullet-URDF-models collection at `objects.dir`.
+    Dir,
+}
+
+impl ObjectSource {
+    /// Lower-case name as written in configs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ObjectSource::Embedded => "embedded",
+            ObjectSource::Dir => "dir",
+        }
+    }
+}
+
+/// Which objects the environment uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SplitSelection {
+    /// The training objects (`objects.train`).
+    #[default]
+    Train,
+    /// The held-out objects (`objects.test`).
+    Test,
+    /// Both lists, training objects first.
+    All,
+}
+
+impl SplitSelection {
+    /// Whether an object of `split` is selected.
+    pub fn contains(self, split: Split) -> bool {
+        match self {
+            SplitSelection::Train => split == Split::Train,
+            SplitSelection::Test => split == Split::Test,
+            SplitSelection::All => true,
+        }
+    }
+}
+
+/// How the principal moments of inertia of an instance are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InertiaMode {
+    /// The authors' scheme (§7.5): each principal moment drawn independently from `principal_inertia`, products
+    /// zero, whatever the mass and shape (a 10 g banana can get 70× its physical roll inertia).
+    #[default]
+    Authors,
+    /// Physical: the shape's uniform-density inertia tensor scaled to the drawn mass and geometric scale.
+    Shape,
+}
+
+/// `[objects.randomization]`: per-env, per-reset physical randomization (ranges are inclusive, sampled uniformly).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RandomizationConfig {
+    /// Object mass range in kg. The authors' range (§7.5): `[0.01, 0.1]`.
+    pub mass: [f32; 2],
+    /// Range of each principal moment of inertia in kg·m², drawn independently per axis with zero products of
+    /// inertia (the authors' scheme, §7.5): `[5e-5, 2e-4]`.
+    pub principal_inertia: [f32; 2],
+    /// `authors` (default): inertias from `principal_inertia`; `shape`: the shape's own inertia at the drawn mass.
+    pub inertia_mode: InertiaMode,
+    /// Friction coefficient before scaling. 1.0 is assumed to be IsaacGym's default shape friction (the URDFs'
+    /// pybullet `<contact>` value 0.3 is not read by IsaacGym).
+    pub base_friction: f32,
+    /// Friction multiplier range (Bi-DexHands object friction ×`[0.7, 1.3]`).
+    pub friction_scale: [f32; 2],
+    /// Uniform geometric scale multiplier range (Bi-DexHands object scale ×`[0.95, 1.05]`).
+    pub scale: [f32; 2],
+    /// Start-position noise in metres: each axis gets `U(-n, n)` (Bi-DexHands `resetPositionNoise`, 0.01).
+    pub position_noise: f32,
+    /// Random start orientation `Rx(u0·π)·Ry(u1·π)`, `u ~ U(-1, 1)` (§2.6); `false` keeps the identity.
+    pub random_orientation: bool,
+}
+
+impl Default for RandomizationConfig {
+    fn default() -> Self {
+        Self {
+            mass: [0.01, 0.1],
+            principal_inertia: [5e-5, 2e-4],
+            inertia_mode: InertiaMode::Authors,
+            base_friction: 1.0,
+            friction_scale: [0.7, 1.3],
+            scale: [0.95, 1.05],
+            position_noise: 0.01,
+            random_orientation: true,
+        }
+    }
+}
+
+/// `[objects.disturbance]`: the paper's observation-disturbance robustness test (rebuttal, §7.6), used at
+/// evaluation. Every magnitude is a half-width: each component gets `U(-m, m)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DisturbanceConfig {
+    /// Switch the disturbance on (off by default; training never uses it).
+    pub enabled: bool,
+    /// Hand-pose rotation noise per axis, degrees (paper: 5).
+    pub hand_rotation_deg: f32,
+    /// Hand-distance change, metres (paper: 0.05).
+    pub hand_distance_m: f32,
+    /// Observed object-position noise per axis, metres (paper: 0.05).
+    pub object_position_m: f32,
+    /// Observed object-orientation noise per axis, degrees (paper: 20).
+    pub object_orientation_deg: f32,
+    /// Observed goal-orientation noise per axis, degrees (paper: 20).
+    pub goal_orientation_deg: f32,
+    /// Relative observed object-velocity noise: velocity × (1 + U(-f, f)) (paper: 0.2).
+    pub object_velocity_fraction: f32,
+}
+
+impl Default for DisturbanceConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            hand_rotation_deg: 5.0,
+            hand_distance_m: 0.05,
+            object_position_m: 0.05,
+            object_orientation_deg: 20.0,
+            goal_orientation_deg: 20.0,
+            object_velocity_fraction: 0.2,
+        }
+    }
+}
+
+/// `[objects]`: the object catalog section of an experiment config.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectsConfig {
+    /// Shape source: `embedded` (default) or `dir`.
+    pub source: ObjectSource,
+    /// Folder of a copy of the pybullet-URDF-models collection (the folder holding `models/`, or `models/` itself);
+    /// used when `source = "dir"`. A relative path is resolved against the config file's folder when the config
+    /// loader calls [`ObjectsConfig::resolve_relative_to`] (`ltc-bench` does), otherwise against the current
+    /// working directory.
+    pub dir: PathBuf,
+    /// Training objects (paper names). Default: the 9 of issue 5.
+    pub train: Vec<String>,
+    /// Held-out test objects (paper names). Default: the 11 of issue 5.
+    pub test: Vec<String>,
+    /// Which objects the environment uses: `train` (default), `test` or `all`.
+    pub split: SplitSelection,
+    /// Restrict to these objects of the selected split (evaluate one object alone); empty = the whole split.
+    pub only: Vec<String>,
+    /// Environments per object in META training/evaluation (paper: 256, 64 for Abreast).
+    pub envs_per_object: usize,
+    /// Surface points sampled per object for the shape feature.
+    pub feature_points: usize,
+    /// Seed of the surface-point sampling (the feature is a fixed prior, not a per-run quantity).
+    pub feature_seed: u64,
+    /// Physical randomization per env and reset.
+    pub randomization: RandomizationConfig,
+    /// Angular damping of the object body, 1/s. 0.5 is assumed to be IsaacGym's `AssetOptions.angular_damping`
+    /// default; without it a light, curved object (banana at 10 g with the authors' inertia) rocks on a flat palm
+    /// for many seconds in rapier, which has no rolling friction.
+    pub angular_damping: f32,
+    /// Linear damping of the object body, 1/s (IsaacGym default 0).
+    pub linear_damping: f32,
+    /// Observation disturbance for the robustness test (off by default).
+    pub disturbance: DisturbanceConfig,
+}
+
+impl Default for ObjectsConfig {
+    fn default() -> Self {
+        Self {
+            source: ObjectSource::Embedded,
+            dir: PathBuf::new(),
+            train: default_names(Split::Train),
+            test: default_names(Split::Test),
+            split: SplitSelection::Train,
+            only: Vec::new(),
+            envs_per_object: 256,
+            feature_points: 2048,
+            feature_seed: 0,
+            randomization: RandomizationConfig::default(),
+            angular_damping: 0.5,
+            linear_damping: 0.0,
+            disturbance: DisturbanceConfig::default(),
+        }
+    }
+}
+
+fn check_names(key: &str, names: &[String], seen: &mut HashSet<String>) -> Result<(), ConfigError> {
+    for n in names {
+        if find_spec(n).is_none() {
+            return Err(ConfigError::new(key, format!("unknown object `{n}`; allowed: {}", known_names())));
+        }
+        if !seen.insert(n.clone()) {
+            return Err(ConfigError::new(key, format!("object `{n}` is listed twice (in `objects.train`/`objects.test`)")));
+        }
+    }
+    Ok(())
+}
+
+fn check_interval(key: &str, r: [f32; 2], lo: f32, hi: f32) -> Result<(), ConfigError> {
+    let ok = r[0].is_finite() && r[1].is_finite() && r[0] <= r[1] && r[0] >= lo && r[1] <= hi;
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, format!("is [{}, {}]; allowed: [lo, hi] with {lo} <= lo <= hi <= {hi}", r[0], r[1])))
+    }
+}
+
+impl RandomizationConfig {
+    /// Checks that every range is ordered and physically sensible.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_interval("objects.randomization.mass", self.mass, 1e-4, 10.0)?;
+        check_interval("objects.randomization.principal_inertia", self.principal_inertia, 1e-9, 1.0)?;
+        check_range("objects.randomization.base_friction", self.base_friction, 0.0, 10.0)?;
+        check_interval("objects.randomization.friction_scale", self.friction_scale, 0.0, 10.0)?;
+        check_interval("objects.randomization.scale", self.scale, 0.1, 10.0)?;
+        check_range("objects.randomization.position_noise", self.position_noise, 0.0, 1.0)
+    }
+}
+
+impl DisturbanceConfig {
+    /// Checks that every magnitude is non-negative and bounded.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("objects.disturbance.hand_rotation_deg", self.hand_rotation_deg, 0.0, 180.0)?;
+        check_range("objects.disturbance.hand_distance_m", self.hand_distance_m, 0.0, 1.0)?;
+        check_range("objects.disturbance.object_position_m", self.object_position_m, 0.0, 1.0)?;
+        check_range("objects.disturbance.object_orientation_deg", self.object_orientation_deg, 0.0, 180.0)?;
+        check_range("objects.disturbance.goal_orientation_deg", self.goal_orientation_deg, 0.0, 180.0)?;
+        check_range("objects.disturbance.object_velocity_fraction", self.object_velocity_fraction, 0.0, 1.0)
+    }
+}
+
+impl ObjectsConfig {
+    /// Checks names, lists, counts and ranges; the error names the key and the allowed values.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let mut seen = HashSet::new();
+        check_names("objects.train", &self.train, &mut seen)?;
+        check_names("objects.test", &self.test, &mut seen)?;
+        let selected = self.selected_names();
+        if selected.is_empty() {
+            return Err(ConfigError::new(
+                "objects.split",
+                format!("selects no object (split `{:?}` has an empty list); allowed: a split with objects", self.split),
+            ));
+        }
+        for n in &self.only {
+            if !self.split_names().contains(n) {
+                return Err(ConfigError::new(
+                    "objects.only",
+                    format!("`{n}` is not in the selected split; allowed: {}", self.split_names().join(", ")),
+                ));
+            }
+        }
+        if self.source == ObjectSource::Dir && self.dir.as_os_str().is_empty() {
+            return Err(ConfigError::new(
+                "objects.dir",
+                "is empty but `objects.source = \"dir\"`; allowed: the path of a pybullet-URDF-models copy",
+            ));
+        }
+        if self.train.len() < 2 {
+            return Err(ConfigError::new(
+                "objects.train",
+                "has fewer than 2 objects; allowed: >= 2 (the shape-feature PCA is fitted on them)",
+            ));
+        }
+        check_range("objects.envs_per_object", self.envs_per_object, 1, 65_536)?;
+        check_range("objects.feature_points", self.feature_points, 64, 1_000_000)?;
+        check_range("objects.angular_damping", self.angular_damping, 0.0, 100.0)?;
+        check_range("objects.linear_damping", self.linear_damping, 0.0, 100.0)?;
+        self.randomization.validate()?;
+        self.disturbance.validate()
+    }
+
+    /// Names of the selected split, before `only` (training objects first for `all`).
+    pub fn split_names(&self) -> Vec<String> {
+        match self.split {
+            SplitSelection::Train => self.train.clone(),
+            SplitSelection::Test => self.test.clone(),
+            SplitSelection::All => self.train.iter().chain(&self.test).cloned().collect(),
+        }
+    }
+
+    /// Names the environment uses: the selected split, restricted to `only` when it is non-empty.
+    pub fn selected_names(&self) -> Vec<String> {
+        let names = self.split_names();
+        if self.only.is_empty() { names } else { names.into_iter().filter(|n| self.only.contains(n)).collect() }
+    }
+
+    /// A dynamic rigid body with the configured damping, for one object instance (add the colliders of
+    /// [`crate::objects::CatalogObject::colliders`]).
+    pub fn body_builder(&self) -> rapier3d::dynamics::RigidBodyBuilder {
+        rapier3d::dynamics::RigidBodyBuilder::dynamic()
+            .angular_damping(self.angular_damping)
+            .linear_damping(self.linear_damping)
+    }
+
+    /// Makes a relative `dir` absolute against `base` (the folder of the config file). Absolute paths are kept.
+    pub fn resolve_relative_to(&mut self, base: &Path) {
+        if !self.dir.as_os_str().is_empty() && self.dir.is_relative() {
+            self.dir = base.join(&self.dir);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_matches_issue_split() {
+        let c = ObjectsConfig::default();
+        c.validate().expect("default valid");
+        assert_eq!(c.train.len(), 9);
+        assert_eq!(c.test.len(), 11);
+        assert_eq!(c.train[0], "apple");
+        assert_eq!(c.test[10], "remote");
+    }
+
+    #[test]
+    fn unknown_object_lists_known_names() {
+        let c = ObjectsConfig { train: vec!["apple".into(), "teapot".into()], ..Default::default() };
+        let e = c.validate().err().expect("rejected");
+        assert_eq!(e.key, "objects.train");
+        assert!(e.message.contains("teapot") && e.message.contains("banana, poker"), "{e}");
+    }
+
+    #[test]
+    fn duplicates_and_bad_ranges_are_rejected() {
+        let mut c = ObjectsConfig::default();
+        c.test.push("apple".into());
+        assert_eq!(c.validate().err().expect("dup").key, "objects.test");
+        let mut c = ObjectsConfig::default();
+        c.randomization.mass = [0.2, 0.1];
+        assert_eq!(c.validate().err().expect("range").key, "objects.randomization.mass");
+        let c = ObjectsConfig { source: ObjectSource::Dir, ..Default::default() };
+        assert_eq!(c.validate().err().expect("dir").key, "objects.dir");
+    }
+
+    #[test]
+    fn toml_round_trip_and_unknown_keys() {
+        let c: ObjectsConfig =
+            toml::from_str("split = \"test\"\nonly = [\"fork\"]\n[randomization]\nmass = [0.02, 0.05]").expect("parse");
+        assert_eq!(c.selected_names(), vec!["fork".to_string()]);
+        assert_eq!(c.randomization.mass, [0.02, 0.05]);
+        assert_eq!(c.randomization.scale, [0.95, 1.05]);
+        let e = toml::from_str::<ObjectsConfig>("[disturbance]\nenable = true").err().expect("unknown").to_string();
+        assert!(e.contains("enable"), "{e}");
+    }
+
+    #[test]
+    fn relative_dir_resolves_against_base() {
+        let mut c = ObjectsConfig { dir: "objs".into(), ..Default::default() };
+        c.resolve_relative_to(Path::new("/cfg"));
+        assert_eq!(c.dir, PathBuf::from("/cfg/objs"));
+    }
+}

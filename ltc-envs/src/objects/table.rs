@@ -1,0 +1,89 @@
+//! The 20 everyday objects: paper name, model folder of the pybullet-URDF-models collection, default split and the
+//! collision-mesh bounding box measured in that collection (bidexhands-facts §8.2).
+//!
+//! The paper names only 7 of its 20 objects (apple, banana, poker, mug, pen, scissors, …); the 9/11 train/test split
+//! below is **ours** (issue 5), chosen so that every shape class has members on both sides.
+
+use serde::{Deserialize, Serialize};
+
+/// Which side of the train/test split an object is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Split {
+    /// Seen during (META) training.
+    Train,
+    /// Held out for zero-shot evaluation.
+    Test,
+}
+
+impl Split {
+    /// Lower-case name as written in configs (`train`, `test`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Test => "test",
+        }
+    }
+}
+
+impl std::fmt::Display for Split {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One row of the object table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectSpec {
+    /// Name as in the paper / the authors' code (`apple`, `pen`, …).
+    pub name: &'static str,
+    /// Folder name in `pybullet-urdf-models/models/`.
+    pub model: &'static str,
+    /// Default split (ours; see the module docs).
+    pub default_split: Split,
+    /// Collision-mesh bounding-box extents along x, y, z in millimetres (§8.2).
+    pub extents_mm: [f32; 3],
+}
+
+const fn spec(name: &'static str, model: &'static str, default_split: Split, extents_mm: [f32; 3]) -> ObjectSpec {
+    ObjectSpec { name, model, default_split, extents_mm }
+}
+
+/// All 20 objects, training objects first, in the order of the issue.
+pub const OBJECT_SPECS: [ObjectSpec; 20] = [
+    spec("apple", "plastic_apple", Split::Train, [77.0, 77.0, 73.0]),
+    spec("banana", "plastic_banana", Split::Train, [197.0, 75.0, 37.0]),
+    spec("poker", "poker_1", Split::Train, [92.0, 61.0, 22.0]),
+    spec("pear", "plastic_pear", Split::Train, [67.0, 100.0, 66.0]),
+    spec("peach", "plastic_peach", Split::Train, [63.0, 64.0, 59.0]),
+    spec("mug", "mug", Split::Train, [118.0, 94.0, 82.0]),
+    spec("pie", "orion_pie", Split::Train, [119.0, 61.0, 97.0]),
+    spec("sugar", "suger_3", Split::Train, [38.0, 33.0, 92.0]),
+    spec("pen", "blue_marker", Split::Train, [145.0, 17.0, 17.0]),
+    spec("stapler", "stapler_1", Split::Test, [64.0, 29.0, 44.0]),
+    spec("scissors", "scissors", Split::Test, [97.0, 202.0, 16.0]),
+    spec("washer", "blue_moon", Split::Test, [96.0, 57.0, 252.0]),
+    spec("bowl", "bowl", Split::Test, [162.0, 161.0, 56.0]),
+    spec("strawberry", "plastic_strawberry", Split::Test, [46.0, 46.0, 46.0]),
+    spec("lemon", "plastic_lemon", Split::Test, [61.0, 59.0, 54.0]),
+    spec("orange", "plastic_orange", Split::Test, [66.0, 68.0, 66.0]),
+    spec("cup", "blue_cup", Split::Test, [107.0, 82.0, 68.0]),
+    spec("plate", "blue_plate", Split::Test, [186.0, 186.0, 26.0]),
+    spec("fork", "fork", Split::Test, [198.0, 28.0, 16.0]),
+    spec("remote", "remote_controller_1", Split::Test, [158.0, 50.0, 23.0]),
+];
+
+/// The row of the object called `name`, if it is one of the 20.
+pub fn find_spec(name: &str) -> Option<&'static ObjectSpec> {
+    OBJECT_SPECS.iter().find(|s| s.name == name)
+}
+
+/// The 20 paper names, comma-separated (for error messages).
+pub fn known_names() -> String {
+    OBJECT_SPECS.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
+}
+
+/// Paper names of the default split's objects, in table order.
+pub fn default_names(split: Split) -> Vec<String> {
+    OBJECT_SPECS.iter().filter(|s| s.default_split == split).map(|s| s.name.to_string()).collect()
+}
