@@ -1,1 +1,14 @@
-//! ltc-algos
+//! Algorithms for ltc: the `nn` module (the only place that names the NN backend), PPO, the advantage-estimator
+//! entries, the one runner loop and the registry (`build_agent`).
+
+mod checkpoint;
+pub mod nn;
+pub mod ppo;
+mod registry;
+pub mod runner;
+
+pub use checkpoint::{load_json, load_module, save_json, save_module};
+pub use registry::{AlgoConfig, AlgoEntry, algo_entries, build_agent, estimator_entries};
+pub use runner::{
+    EvalResult, Progress, RunHooks, RunSettings, RunState, evaluate, load_run_state, train,
+};

@@ -7,8 +7,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use ltc_envs::hand::{compare_to_reference, BaseMode, HandConfig, HandModel, HandScene, NUM_JOINTS, SceneKind, ServoModel, SolverConfig, fingertip_sites_forearm};
+use ltc_envs::hand::{
+    BaseMode, HandConfig, HandModel, HandScene, NUM_JOINTS, SceneKind, ServoModel, SolverConfig,
+    compare_to_reference, fingertip_sites_forearm,
+};
 use serde_json::json;
+
+use crate::config::InputError;
 
 /// `ltc-bench hand-fk <HAND_FILE> --joints q0,...,q23`.
 #[derive(Args, Debug, Clone)]
@@ -23,7 +28,10 @@ pub struct HandFkArgs {
 /// Prints the five fingertip site positions (ff, mf, rf, lf, th) in metres in the forearm frame as JSON.
 pub fn run_hand_fk(args: &HandFkArgs) -> Result<()> {
     if args.joints.len() != NUM_JOINTS {
-        bail!("--joints needs {NUM_JOINTS} comma-separated angles, got {}", args.joints.len());
+        bail!(
+            "--joints needs {NUM_JOINTS} comma-separated angles, got {}",
+            args.joints.len()
+        );
     }
     let model = if args.hand_file == "embedded" {
         HandModel::embedded()?
@@ -65,6 +73,9 @@ pub struct BenchHandArgs {
     /// Servo realisation: `spring` (implicit joint springs, default) or `motor` (rapier joint motors).
     #[arg(long, default_value = "spring")]
     pub servo: String,
+    /// rapier `num_internal_stabilization_iterations`.
+    #[arg(long)]
+    pub stab_iters: Option<usize>,
     /// Keep the joints' `frictionloss` rows.
     #[arg(long)]
     pub frictionloss: bool,
@@ -93,30 +104,69 @@ impl BenchHandArgs {
         let base = match self.base.as_str() {
             "fixed" => BaseMode::Fixed,
             "free" => BaseMode::Free,
-            other => bail!("--base must be fixed or free, got {other:?}"),
+            other => {
+                return Err(InputError::new(
+                    "--base",
+                    format!("must be fixed or free, got {other:?}"),
+                )
+                .into());
+            }
         };
         let servo = match self.servo.as_str() {
             "spring" => ServoModel::Spring,
             "motor" => ServoModel::Motor,
-            other => bail!("--servo must be spring or motor, got {other:?}"),
+            other => {
+                return Err(InputError::new(
+                    "--servo",
+                    format!("must be spring or motor, got {other:?}"),
+                )
+                .into());
+            }
         };
         let d = SolverConfig::default();
         let solver = SolverConfig {
             substeps: self.substeps.unwrap_or(d.substeps),
             num_solver_iterations: self.solver_iters.unwrap_or(d.num_solver_iterations),
             num_internal_pgs_iterations: self.pgs_iters.unwrap_or(d.num_internal_pgs_iterations),
+            num_internal_stabilization_iterations: self
+                .stab_iters
+                .unwrap_or(d.num_internal_stabilization_iterations),
             ..d
         };
-        Ok(HandConfig { base, servo, joint_frictionloss: self.frictionloss, solver, ..HandConfig::default() })
+        Ok(HandConfig {
+            base,
+            servo,
+            joint_frictionloss: self.frictionloss,
+            solver,
+            ..HandConfig::default()
+        })
     }
 }
 
 /// The cases of the bench: (name, scene, relaunch period in control steps).
-const CASES: [(&str, SceneKind, usize); 3] =
-    [("one_hand", SceneKind::OneHand, 0), ("rest", SceneKind::TwoHandsRest, 0), ("flight", SceneKind::TwoHandsFlight, 15)];
+const CASES: [(&str, SceneKind, usize); 3] = [
+    ("one_hand", SceneKind::OneHand, 0),
+    ("rest", SceneKind::TwoHandsRest, 0),
+    ("flight", SceneKind::TwoHandsFlight, 15),
+];
 
-/// One timed run: random targets every control step, like the peer. Returns (control steps/s, finite).
-fn timed_run(model: &HandModel, cfg: &HandConfig, kind: SceneKind, relaunch: usize, secs: f64, ccd: bool) -> Result<(f64, bool)> {
+/// CPU time of the calling thread in seconds (Linux `/proc/thread-self/schedstat`), if available.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// One timed run: random targets every control step, like the peer.
+/// Returns (control steps per wall second, control steps per thread-CPU second, finite).
+fn timed_run(
+    model: &HandModel,
+    cfg: &HandConfig,
+    kind: SceneKind,
+    relaunch: usize,
+    secs: f64,
+    ccd: bool,
+) -> Result<(f64, Option<f64>, bool)> {
     let mut scene = HandScene::new(model, cfg, kind)?;
     scene.set_object_ccd(ccd);
     let mut rng = HandScene::rng(0);
@@ -124,18 +174,23 @@ fn timed_run(model: &HandModel, cfg: &HandConfig, kind: SceneKind, relaunch: usi
         scene.step();
     }
     let t0 = Instant::now();
+    let c0 = thread_cpu_seconds();
     let mut n = 0usize;
     while t0.elapsed().as_secs_f64() < secs {
         for _ in 0..50 {
             scene.random_targets(&mut rng)?;
-            if relaunch > 0 && n % relaunch == 0 {
+            if relaunch > 0 && n.is_multiple_of(relaunch) {
                 scene.relaunch_object();
             }
             scene.step();
             n += 1;
         }
     }
-    Ok((n as f64 / t0.elapsed().as_secs_f64(), scene.is_finite()))
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = c0
+        .zip(thread_cpu_seconds())
+        .map(|(a, b)| n as f64 / (b - a).max(1e-9));
+    Ok((n as f64 / wall, cpu, scene.is_finite()))
 }
 
 /// Runs the bench and prints JSON lines.
@@ -149,18 +204,23 @@ pub fn run_bench_hand(args: &BenchHandArgs) -> Result<()> {
             continue;
         }
         let mut rs = Vec::with_capacity(args.runs.max(1));
+        let mut cpu = Vec::with_capacity(args.runs.max(1));
         let mut finite = true;
         for _ in 0..args.runs.max(1) {
-            let (r, ok) = timed_run(&model, &cfg, kind, relaunch, args.seconds, args.ccd)?;
+            let (r, c, ok) = timed_run(&model, &cfg, kind, relaunch, args.seconds, args.ccd)?;
             rs.push(r);
+            cpu.extend(c);
             finite &= ok;
         }
         rs.sort_by(f64::total_cmp);
+        cpu.sort_by(f64::total_cmp);
         let median = rs[rs.len() / 2];
-        rapier.push((name, median));
+        let cpu_median = cpu.get(cpu.len() / 2).copied();
+        rapier.push((name, median, cpu_median));
         let line = json!({
             "system": "rapier3d 0.36 (ltc hand)", "case": name, "ctrl": "random", "hands": if kind == SceneKind::OneHand { 1 } else { 2 },
             "base": args.base, "env_steps_per_s": median, "us_per_env_step": 1e6 / median, "runs": rs,
+            "env_steps_per_cpu_s": cpu_median,
             "stat": format!("median of {}", rs.len()), "control_hz": 60, "solver": cfg.solver,
             "servo": args.servo, "frictionloss": cfg.joint_frictionloss, "box_ccd": args.ccd, "threads": 1, "finite": finite,
         });
@@ -176,38 +236,72 @@ pub fn run_bench_hand(args: &BenchHandArgs) -> Result<()> {
     Ok(())
 }
 
-fn run_mujoco(args: &BenchHandArgs, rapier: &[(&str, f64)], out: &mut impl Write) -> Result<()> {
+/// Runs the MuJoCo peer twice: as shipped (wall clock) and with its clock swapped for the thread's CPU time, so both
+/// systems can also be compared on CPU time when the machine is shared. Prints the peer's lines and the ratios.
+fn run_mujoco(
+    args: &BenchHandArgs,
+    rapier: &[(&str, f64, Option<f64>)],
+    out: &mut impl Write,
+) -> Result<()> {
     let python = match &args.mujoco_python {
         Some(p) => p.clone(),
-        None => PathBuf::from(std::env::var("HOME").unwrap_or_default()).join(".cache/ltc-peers/venv/bin/python"),
+        None => PathBuf::from(std::env::var("HOME").unwrap_or_default())
+            .join(".cache/ltc-peers/venv/bin/python"),
     };
-    let script = args
-        .mujoco_script
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/peers/mujoco_two_hands.py"));
-    let res = std::process::Command::new(&python)
-        .arg(&script)
-        .arg("--seconds")
-        .arg(args.seconds.to_string())
-        .arg("--runs")
-        .arg(args.runs.max(1).to_string())
-        .output()
-        .with_context(|| format!("running {} {} (make the venv with shared/peers/setup.sh mujoco)", python.display(), script.display()))?;
-    if !res.status.success() {
-        bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&res.stderr));
-    }
-    for line in String::from_utf8_lossy(&res.stdout).lines() {
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else { continue };
-        writeln!(out, "{v}")?;
-        let (Some(case), Some(ctrl), Some(sps)) = (v["case"].as_str(), v["ctrl"].as_str(), v["env_steps_per_s"].as_f64()) else {
-            continue;
-        };
-        if ctrl != "random" {
-            continue;
+    let script = args.mujoco_script.clone().unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/peers/mujoco_two_hands.py")
+    });
+    for clock in ["wall", "thread_cpu"] {
+        let mut cmd = std::process::Command::new(&python);
+        if clock == "wall" {
+            cmd.arg(&script);
+        } else {
+            let patch = "import sys,time; p=sys.argv[1]; sys.argv=sys.argv[1:]; time.perf_counter=time.thread_time; \
+                         exec(compile(open(p).read(), p, 'exec'), {'__name__': '__main__', '__file__': p})";
+            cmd.arg("-c").arg(patch).arg(&script);
         }
-        if let Some((_, r)) = rapier.iter().find(|(n, _)| *n == case) {
-            let ratio = json!({ "ratio": "rapier / mujoco", "case": case, "ctrl": ctrl, "rapier": r, "mujoco": sps, "value": r / sps, "base": args.base });
-            writeln!(out, "{ratio}")?;
+        let res = cmd
+            .arg("--seconds")
+            .arg(args.seconds.to_string())
+            .arg("--runs")
+            .arg(args.runs.max(1).to_string())
+            .output()
+            .with_context(|| {
+                format!(
+                    "running {} {} (make the venv with shared/peers/setup.sh mujoco)",
+                    python.display(),
+                    script.display()
+                )
+            })?;
+        if !res.status.success() {
+            bail!(
+                "{} failed: {}",
+                script.display(),
+                String::from_utf8_lossy(&res.stderr)
+            );
+        }
+        for line in String::from_utf8_lossy(&res.stdout).lines() {
+            let Ok(mut v) = serde_json::from_str::<serde_json::Value>(line) else {
+                continue;
+            };
+            v["clock"] = json!(clock);
+            writeln!(out, "{v}")?;
+            let (Some(case), Some("random"), Some(sps)) = (
+                v["case"].as_str(),
+                v["ctrl"].as_str(),
+                v["env_steps_per_s"].as_f64(),
+            ) else {
+                continue;
+            };
+            let Some(&(_, wall, cpu)) = rapier.iter().find(|(n, _, _)| *n == case) else {
+                continue;
+            };
+            let mine = if clock == "wall" { Some(wall) } else { cpu };
+            if let Some(r) = mine {
+                let ratio = json!({ "ratio": "rapier / mujoco", "clock": clock, "case": case, "ctrl": "random",
+                    "rapier": r, "mujoco": sps, "value": r / sps, "base": args.base });
+                writeln!(out, "{ratio}")?;
+            }
         }
     }
     Ok(())

@@ -32,14 +32,23 @@ pub struct RolloutView<'a> {
 impl<'a> RolloutView<'a> {
     /// The extra signal called `name`, if the producer supplied it.
     pub fn extra(&self, name: &str) -> Option<&'a [f32]> {
-        self.extras.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+        self.extras
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| *v)
     }
 
     fn check(&self) -> CoreResult<()> {
         let n = self.num_steps * self.num_envs;
-        let lens = [self.rewards.len(), self.values.len(), self.next_values.len()];
+        let lens = [
+            self.rewards.len(),
+            self.values.len(),
+            self.next_values.len(),
+        ];
         let flags = [self.terminated.len(), self.truncated.len()];
-        if lens.iter().chain(&flags).any(|&l| l != n) || self.extras.iter().any(|(_, v)| v.len() != n) {
+        if lens.iter().chain(&flags).any(|&l| l != n)
+            || self.extras.iter().any(|(_, v)| v.len() != n)
+        {
             return Err(CoreError::Shape(format!(
                 "rollout view of {} × {} has arrays of lengths {lens:?} / {flags:?}",
                 self.num_steps, self.num_envs
@@ -81,15 +90,26 @@ pub fn gae(view: &RolloutView<'_>, gamma: f32, gae_lambda: f32) -> CoreResult<Ad
             let i = t * n + e;
             let term = view.terminated[i];
             let done = term || view.truncated[i];
-            let bootstrap = if term { 0.0 } else { gamma * view.next_values[i] };
+            let bootstrap = if term {
+                0.0
+            } else {
+                gamma * view.next_values[i]
+            };
             let delta = view.rewards[i] + bootstrap - view.values[i];
-            let carry = if done { 0.0 } else { gamma * gae_lambda * next_adv };
+            let carry = if done {
+                0.0
+            } else {
+                gamma * gae_lambda * next_adv
+            };
             next_adv = delta + carry;
             adv[i] = next_adv;
         }
     }
     let returns = adv.iter().zip(view.values).map(|(a, v)| a + v).collect();
-    Ok(Advantages { advantages: adv, returns })
+    Ok(Advantages {
+        advantages: adv,
+        returns,
+    })
 }
 
 /// Parameters an estimator may be built from (taken from the algorithm's config).
@@ -132,18 +152,29 @@ pub struct EstimatorEntry {
 }
 
 fn build_gae(p: &EstimatorParams) -> Box<dyn AdvantageEstimator> {
-    Box::new(Gae { gamma: p.gamma, gae_lambda: p.gae_lambda })
+    Box::new(Gae {
+        gamma: p.gamma,
+        gae_lambda: p.gae_lambda,
+    })
 }
 
 /// The built-in estimators. Crates with more estimators (LTC's hybrid one lives in `ltc-algos`) pass their own
 /// entries to [`build_estimator`] alongside these.
 pub fn registered_estimators() -> Vec<EstimatorEntry> {
-    vec![EstimatorEntry { name: "gae", description: "GAE(γ, λ), Schulman et al. 2016", build: build_gae }]
+    vec![EstimatorEntry {
+        name: "gae",
+        description: "GAE(γ, λ), Schulman et al. 2016",
+        build: build_gae,
+    }]
 }
 
 /// Names of `entries`, comma separated (for error messages).
 pub fn estimator_names(entries: &[EstimatorEntry]) -> String {
-    entries.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
+    entries
+        .iter()
+        .map(|e| e.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Builds the estimator called `name` from `entries`.
@@ -152,11 +183,14 @@ pub fn build_estimator(
     name: &str,
     params: &EstimatorParams,
 ) -> CoreResult<Box<dyn AdvantageEstimator>> {
-    let entry = entries.iter().find(|e| e.name == name).ok_or_else(|| CoreError::UnknownName {
-        kind: "advantage estimator",
-        name: name.to_owned(),
-        allowed: estimator_names(entries),
-    })?;
+    let entry = entries
+        .iter()
+        .find(|e| e.name == name)
+        .ok_or_else(|| CoreError::UnknownName {
+            kind: "advantage estimator",
+            name: name.to_owned(),
+            allowed: estimator_names(entries),
+        })?;
     Ok((entry.build)(params))
 }
 
@@ -164,7 +198,13 @@ pub fn build_estimator(
 mod tests {
     use super::*;
 
-    fn view<'a>(r: &'a [f32], v: &'a [f32], nv: &'a [f32], te: &'a [bool], tr: &'a [bool]) -> RolloutView<'a> {
+    fn view<'a>(
+        r: &'a [f32],
+        v: &'a [f32],
+        nv: &'a [f32],
+        te: &'a [bool],
+        tr: &'a [bool],
+    ) -> RolloutView<'a> {
         RolloutView {
             num_steps: r.len(),
             num_envs: 1,
@@ -222,18 +262,32 @@ mod tests {
         let z = [0.0; 4];
         let te = [false, true, false, false];
         let f = [false; 4];
-        let v = RolloutView { num_steps: 2, num_envs: 2, ..view(&r, &z, &z, &te, &f) };
+        let v = RolloutView {
+            num_steps: 2,
+            num_envs: 2,
+            ..view(&r, &z, &z, &te, &f)
+        };
         let a = gae(&v, 1.0, 1.0).expect("gae");
         assert_eq!(a.advantages, vec![2.0, 5.0, 1.0, 5.0]);
     }
 
     #[test]
     fn registry_builds_by_name_and_lists_allowed_on_error() {
-        let p = EstimatorParams { gamma: 0.99, gae_lambda: 0.95, coefficients: vec![] };
+        let p = EstimatorParams {
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            coefficients: vec![],
+        };
         let reg = registered_estimators();
         assert_eq!(build_estimator(&reg, "gae", &p).expect("gae").name(), "gae");
-        let msg = build_estimator(&reg, "gea", &p).err().expect("error").to_string();
-        assert!(msg.contains("gea") && msg.contains("allowed values: gae"), "{msg}");
+        let msg = build_estimator(&reg, "gea", &p)
+            .err()
+            .expect("error")
+            .to_string();
+        assert!(
+            msg.contains("gea") && msg.contains("allowed values: gae"),
+            "{msg}"
+        );
     }
 
     #[test]

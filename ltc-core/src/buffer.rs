@@ -103,7 +103,10 @@ impl RolloutBuffer {
         if self.is_full() {
             return Err(CoreError::Shape("rollout buffer is full".into()));
         }
-        if rows.obs.len() != n * self.obs_dim || rows.actions.len() != n * self.act_dim || rows.rewards.len() != n {
+        if rows.obs.len() != n * self.obs_dim
+            || rows.actions.len() != n * self.act_dim
+            || rows.rewards.len() != n
+        {
             return Err(CoreError::Shape(format!(
                 "step rows have obs {}, actions {}, rewards {} for {n} envs",
                 rows.obs.len(),
@@ -168,7 +171,11 @@ impl RolloutBuffer {
 
 /// Shuffles `0..len` with `rng` and splits it into `num_minibatches` batches of equal size (the remainder of
 /// `len / num_minibatches` is dropped, as in SB3 and rsl_rl).
-pub fn minibatch_indices(len: usize, num_minibatches: usize, rng: &mut SeedStream) -> Vec<Vec<usize>> {
+pub fn minibatch_indices(
+    len: usize,
+    num_minibatches: usize,
+    rng: &mut SeedStream,
+) -> Vec<Vec<usize>> {
     let mut idx: Vec<usize> = (0..len).collect();
     idx.shuffle(rng);
     let k = num_minibatches.max(1);
@@ -203,7 +210,18 @@ mod tests {
         b.set_next_value(1, 8.0);
         assert_eq!(b.next_values, vec![3.0, 0.0, 7.0, 8.0]);
         assert!(b.is_full());
-        assert!(b.push(StepRows { obs: &[], actions: &[], log_probs: &[], values: &[], rewards: &[], terminated: &[], truncated: &[] }).is_err());
+        assert!(
+            b.push(StepRows {
+                obs: &[],
+                actions: &[],
+                log_probs: &[],
+                values: &[],
+                rewards: &[],
+                terminated: &[],
+                truncated: &[]
+            })
+            .is_err()
+        );
     }
 
     #[test]
@@ -212,7 +230,11 @@ mod tests {
         let mb = minibatch_indices(12, 4, &mut rng);
         assert_eq!(mb.len(), 4);
         let mut all: Vec<usize> = mb.concat();
-        assert_ne!(all, (0..12).collect::<Vec<_>>(), "indices should be shuffled");
+        assert_ne!(
+            all,
+            (0..12).collect::<Vec<_>>(),
+            "indices should be shuffled"
+        );
         all.sort_unstable();
         assert_eq!(all, (0..12).collect::<Vec<_>>());
         let again = minibatch_indices(12, 4, &mut rng_for(0, "shuffle", 0));

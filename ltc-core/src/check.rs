@@ -23,11 +23,23 @@ fn fail(msg: String) -> CoreError {
 
 fn check_spec(env: &dyn Env) -> CoreResult<()> {
     let s = env.spec();
-    let lens = [s.obs_low.len(), s.obs_high.len(), s.act_low.len(), s.act_high.len()];
+    let lens = [
+        s.obs_low.len(),
+        s.obs_high.len(),
+        s.act_low.len(),
+        s.act_high.len(),
+    ];
     if lens != [s.obs_dim, s.obs_dim, s.act_dim, s.act_dim] {
-        return Err(fail(format!("bounds have lengths {lens:?} for dims ({}, {})", s.obs_dim, s.act_dim)));
+        return Err(fail(format!(
+            "bounds have lengths {lens:?} for dims ({}, {})",
+            s.obs_dim, s.act_dim
+        )));
     }
-    if s.act_low.iter().zip(&s.act_high).any(|(l, h)| !(l.is_finite() && h.is_finite() && l < h)) {
+    if s.act_low
+        .iter()
+        .zip(&s.act_high)
+        .any(|(l, h)| !(l.is_finite() && h.is_finite() && l < h))
+    {
         return Err(fail("action bounds must be finite with low < high".into()));
     }
     if s.max_episode_steps == 0 {
@@ -36,12 +48,18 @@ fn check_spec(env: &dyn Env) -> CoreResult<()> {
     let mut next = 0;
     for g in &s.obs_groups {
         if g.range.start != next || g.range.end <= g.range.start {
-            return Err(fail(format!("observation group `{}` has range {:?}; expected to start at {next}", g.name, g.range)));
+            return Err(fail(format!(
+                "observation group `{}` has range {:?}; expected to start at {next}",
+                g.name, g.range
+            )));
         }
         next = g.range.end;
     }
     if next != s.obs_dim {
-        return Err(fail(format!("observation groups cover 0..{next}, but obs_dim is {}", s.obs_dim)));
+        return Err(fail(format!(
+            "observation groups cover 0..{next}, but obs_dim is {}",
+            s.obs_dim
+        )));
     }
     Ok(())
 }
@@ -53,7 +71,9 @@ fn check_obs(env: &dyn Env, obs: &[f32], when: &str) -> CoreResult<()> {
             return Err(fail(format!("{when}: observation[{i}] is {x}")));
         }
         if x < lo || x > hi {
-            return Err(fail(format!("{when}: observation[{i}] = {x} is outside [{lo}, {hi}]")));
+            return Err(fail(format!(
+                "{when}: observation[{i}] = {x} is outside [{lo}, {hi}]"
+            )));
         }
     }
     Ok(())
@@ -65,11 +85,19 @@ fn check_obs(env: &dyn Env, obs: &[f32], when: &str) -> CoreResult<()> {
 /// are truncated exactly at `max_episode_steps`.
 pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<CheckReport> {
     check_spec(env)?;
-    let (d, a, horizon) = (env.spec().obs_dim, env.spec().act_dim, env.spec().max_episode_steps);
+    let (d, a, horizon) = (
+        env.spec().obs_dim,
+        env.spec().act_dim,
+        env.spec().max_episode_steps,
+    );
     let (lo, hi) = (env.spec().act_low.clone(), env.spec().act_high.clone());
     let mut rng = rng_for(seed, "check_env", 0);
     let mut obs = vec![0.0; d];
-    let mut report = CheckReport { steps: 0, episodes: 0, truncated_at_horizon: 0 };
+    let mut report = CheckReport {
+        steps: 0,
+        episodes: 0,
+        truncated_at_horizon: 0,
+    };
     for ep in 0..episodes {
         env.reset(Some(seed.wrapping_add(ep as u64)), &mut obs);
         check_obs(env, &obs, "reset")?;
@@ -77,18 +105,28 @@ pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<Ch
             let act: Vec<f32> = match t % 10 {
                 0 => lo.clone(),
                 1 => hi.clone(),
-                _ => lo.iter().zip(&hi).map(|(&l, &h)| rng.random_range(l..h)).collect(),
+                _ => lo
+                    .iter()
+                    .zip(&hi)
+                    .map(|(&l, &h)| rng.random_range(l..h))
+                    .collect(),
             };
             let out = env.step(&act, &mut obs);
             report.steps += 1;
             check_obs(env, &obs, &format!("episode {ep}, step {t}"))?;
             if !out.reward.is_finite() {
-                return Err(fail(format!("episode {ep}, step {t}: reward is {}", out.reward)));
+                return Err(fail(format!(
+                    "episode {ep}, step {t}: reward is {}",
+                    out.reward
+                )));
             }
             if out.terminated || out.truncated {
                 if out.truncated && !out.terminated {
                     if t + 1 != horizon {
-                        return Err(fail(format!("episode {ep} truncated after {} steps; horizon is {horizon}", t + 1)));
+                        return Err(fail(format!(
+                            "episode {ep} truncated after {} steps; horizon is {horizon}",
+                            t + 1
+                        )));
                     }
                     report.truncated_at_horizon += 1;
                 }
@@ -96,7 +134,9 @@ pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<Ch
                 break;
             }
             if t + 1 == horizon + 1 {
-                return Err(fail(format!("episode {ep} ran past its horizon of {horizon} steps")));
+                return Err(fail(format!(
+                    "episode {ep} ran past its horizon of {horizon} steps"
+                )));
             }
         }
     }
@@ -112,7 +152,9 @@ fn check_determinism(env: &mut dyn Env, seed: u64, act_dim: usize) -> CoreResult
         env.reset(Some(seed ^ 0xDEAD_BEEF), &mut obs);
         let mut trace = obs.clone();
         for t in 0..steps {
-            let act: Vec<f32> = (0..act_dim).map(|i| (0.3 * (t + i) as f32).sin() * 0.5).collect();
+            let act: Vec<f32> = (0..act_dim)
+                .map(|i| (0.3 * (t + i) as f32).sin() * 0.5)
+                .collect();
             let out = env.step(&act, &mut obs);
             trace.extend_from_slice(&obs);
             trace.push(out.reward);
@@ -125,7 +167,9 @@ fn check_determinism(env: &mut dyn Env, seed: u64, act_dim: usize) -> CoreResult
     let first = run(env);
     let second = run(env);
     if first != second {
-        return Err(fail("reset with the same seed and the same actions gave different trajectories".into()));
+        return Err(fail(
+            "reset with the same seed and the same actions gave different trajectories".into(),
+        ));
     }
     Ok(())
 }

@@ -17,21 +17,39 @@ pub struct ConfigError {
 impl ConfigError {
     /// A new error for `key`.
     pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { key: key.into(), message: message.into() }
+        Self {
+            key: key.into(),
+            message: message.into(),
+        }
     }
 }
 
 /// Checks `value > 0`.
-pub fn check_positive<T: PartialOrd + Default + std::fmt::Display>(key: &str, value: T) -> Result<(), ConfigError> {
-    if value > T::default() { Ok(()) } else { Err(ConfigError::new(key, format!("is {value}; allowed: > 0"))) }
+pub fn check_positive<T: PartialOrd + Default + std::fmt::Display>(
+    key: &str,
+    value: T,
+) -> Result<(), ConfigError> {
+    if value > T::default() {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, format!("is {value}; allowed: > 0")))
+    }
 }
 
 /// Checks `lo <= value <= hi`.
-pub fn check_range<T: PartialOrd + std::fmt::Display>(key: &str, value: T, lo: T, hi: T) -> Result<(), ConfigError> {
+pub fn check_range<T: PartialOrd + std::fmt::Display>(
+    key: &str,
+    value: T,
+    lo: T,
+    hi: T,
+) -> Result<(), ConfigError> {
     if value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(ConfigError::new(key, format!("is {value}; allowed: {lo} ..= {hi}")))
+        Err(ConfigError::new(
+            key,
+            format!("is {value}; allowed: {lo} ..= {hi}"),
+        ))
     }
 }
 
@@ -45,7 +63,9 @@ pub fn check_path_name(key: &str, name: &str) -> Result<(), ConfigError> {
     if bad {
         Err(ConfigError::new(
             key,
-            format!("`{name}` is not a valid name; allowed: a non-empty name without `/`, `\\` or `..`"),
+            format!(
+                "`{name}` is not a valid name; allowed: a non-empty name without `/`, `\\` or `..`"
+            ),
         ))
     } else {
         Ok(())
@@ -66,7 +86,11 @@ pub struct ExperimentSection {
 
 impl Default for ExperimentSection {
     fn default() -> Self {
-        Self { name: "experiment".into(), seeds: vec![0], description: String::new() }
+        Self {
+            name: "experiment".into(),
+            seeds: vec![0],
+            description: String::new(),
+        }
     }
 }
 
@@ -75,7 +99,10 @@ impl ExperimentSection {
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_path_name("experiment.name", &self.name)?;
         if self.seeds.is_empty() {
-            return Err(ConfigError::new("experiment.seeds", "is empty; allowed: a list of one or more integers"));
+            return Err(ConfigError::new(
+                "experiment.seeds",
+                "is empty; allowed: a list of one or more integers",
+            ));
         }
         Ok(())
     }
@@ -95,6 +122,8 @@ pub struct TrainConfig {
     pub eval_every_steps: u64,
     /// Write a checkpoint every this many environment steps (0: only at the end).
     pub checkpoint_every_steps: u64,
+    /// Write a metrics row at most every this many environment steps (rows also follow every evaluation).
+    pub log_every_steps: u64,
     /// Continue from the run folder's checkpoint if one exists.
     pub resume: bool,
 }
@@ -107,6 +136,7 @@ impl Default for TrainConfig {
             threads: 1,
             eval_every_steps: 10_000,
             checkpoint_every_steps: 50_000,
+            log_every_steps: 2_000,
             resume: true,
         }
     }
@@ -135,7 +165,11 @@ pub struct EvalConfig {
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self { episodes: 10, num_envs: 10, deterministic: true }
+        Self {
+            episodes: 10,
+            num_envs: 10,
+            deterministic: true,
+        }
     }
 }
 
@@ -155,21 +189,31 @@ mod tests {
     fn path_names_reject_separators_and_dots() {
         assert!(check_path_name("k", "ok_name-1").is_ok());
         for bad in ["", ".", "..", "a/b", "a\\b", "../x", "x..y"] {
-            let e = check_path_name("experiment.name", bad).err().expect("rejected");
+            let e = check_path_name("experiment.name", bad)
+                .err()
+                .expect("rejected");
             assert_eq!(e.key, "experiment.name");
         }
     }
 
     #[test]
     fn ranges_name_key_and_bounds() {
-        let e = check_range("algo.ppo.clip_eps", 2.0, 0.0, 1.0).err().expect("rejected");
-        assert_eq!(e.to_string(), "key `algo.ppo.clip_eps`: is 2; allowed: 0 ..= 1");
+        let e = check_range("algo.ppo.clip_eps", 2.0, 0.0, 1.0)
+            .err()
+            .expect("rejected");
+        assert_eq!(
+            e.to_string(),
+            "key `algo.ppo.clip_eps`: is 2; allowed: 0 ..= 1"
+        );
         assert!(check_positive("train.num_envs", 0usize).is_err());
     }
 
     #[test]
     fn unknown_keys_are_rejected() {
-        let e = toml::from_str::<TrainConfig>("num_env = 3").err().expect("rejected").to_string();
+        let e = toml::from_str::<TrainConfig>("num_env = 3")
+            .err()
+            .expect("rejected")
+            .to_string();
         assert!(e.contains("num_env"), "{e}");
     }
 }

@@ -42,7 +42,14 @@ pub struct EnvSpec {
 
 impl EnvSpec {
     /// A spec with symmetric bounds `[-obs_bound, obs_bound]` and `[-act_bound, act_bound]` and one group `obs`.
-    pub fn symmetric(id: &str, obs_dim: usize, obs_bound: f32, act_dim: usize, act_bound: f32, horizon: usize) -> Self {
+    pub fn symmetric(
+        id: &str,
+        obs_dim: usize,
+        obs_bound: f32,
+        act_dim: usize,
+        act_bound: f32,
+        horizon: usize,
+    ) -> Self {
         Self {
             id: id.to_owned(),
             obs_dim,
@@ -52,7 +59,11 @@ impl EnvSpec {
             act_low: vec![-act_bound; act_dim],
             act_high: vec![act_bound; act_dim],
             max_episode_steps: horizon,
-            obs_groups: vec![ObsGroup { name: "obs".into(), range: 0..obs_dim, scaling: "raw".into() }],
+            obs_groups: vec![ObsGroup {
+                name: "obs".into(),
+                range: 0..obs_dim,
+                scaling: "raw".into(),
+            }],
         }
     }
 }

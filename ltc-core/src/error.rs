@@ -37,6 +37,17 @@ pub enum CoreError {
     /// An environment failed a conformance check.
     #[error("environment check failed: {0}")]
     EnvCheck(String),
+    /// A checkpoint or model file could not be written or read.
+    #[error("{path}: {message}")]
+    Checkpoint {
+        /// The file involved.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// An agent failed while acting or updating.
+    #[error("agent: {0}")]
+    Agent(String),
     /// A recorder was asked to write a row whose columns do not match its header.
     #[error("{path}: row has columns {got:?}, but the file's header is {expected:?}")]
     Columns {
@@ -55,6 +66,9 @@ pub type CoreResult<T> = Result<T, CoreError>;
 impl CoreError {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io { path: path.into(), source }
+        Self::Io {
+            path: path.into(),
+            source,
+        }
     }
 }

@@ -8,7 +8,10 @@ use std::path::{Path, PathBuf};
 use crate::error::{CoreError, CoreResult};
 
 fn tmp_sibling(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(format!(".{}.tmp", std::process::id()));
     path.with_file_name(name)
 }
@@ -25,7 +28,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> CoreResult<()> {
 /// Calls `write` with a temporary path next to `path`, then renames the result over `path`. Use this for writers
 /// that insist on creating the file themselves (for example a tensor store). The temporary file is removed if
 /// `write` fails.
-pub fn write_atomic_with<E>(path: &Path, write: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E>
+pub fn write_atomic_with<E>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E>
 where
     E: From<CoreError>,
 {
@@ -55,7 +61,9 @@ mod tests {
         write_atomic(&p, b"one").expect("first write");
         write_atomic(&p, b"two").expect("second write");
         assert_eq!(fs::read(&p).expect("read"), b"two");
-        let names: Vec<_> = fs::read_dir(p.parent().expect("parent")).expect("ls").collect();
+        let names: Vec<_> = fs::read_dir(p.parent().expect("parent"))
+            .expect("ls")
+            .collect();
         assert_eq!(names.len(), 1);
         let _ = fs::remove_dir_all(dir);
     }

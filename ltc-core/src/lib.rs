@@ -17,14 +17,15 @@ mod stats;
 mod vec_env;
 
 pub use advantage::{
-    AdvantageEstimator, Advantages, EstimatorEntry, EstimatorParams, Gae, RolloutView, build_estimator,
-    estimator_names, gae, registered_estimators,
+    AdvantageEstimator, Advantages, EstimatorEntry, EstimatorParams, Gae, RolloutView,
+    build_estimator, estimator_names, gae, registered_estimators,
 };
 pub use agent::{ActMode, Agent, Transition, UpdateStats};
 pub use buffer::{RolloutBuffer, StepRows, minibatch_indices};
 pub use check::{CheckReport, check_env};
 pub use config::{
-    ConfigError, EvalConfig, ExperimentSection, TrainConfig, check_path_name, check_positive, check_range,
+    ConfigError, EvalConfig, ExperimentSection, TrainConfig, check_path_name, check_positive,
+    check_range,
 };
 pub use env::{Env, EnvSpec, ObsGroup, StepInfo, StepOutcome};
 pub use error::{CoreError, CoreResult};

@@ -62,7 +62,11 @@ pub struct CsvRecorder {
 impl CsvRecorder {
     /// A new, empty CSV at `path` (overwritten on the first row).
     pub fn create(path: &Path) -> Self {
-        Self { path: path.to_owned(), header: Vec::new(), lines: Vec::new() }
+        Self {
+            path: path.to_owned(),
+            header: Vec::new(),
+            lines: Vec::new(),
+        }
     }
 
     /// Opens an existing CSV to continue it, keeping only rows whose column `key` is at most `upto` (rows written
@@ -72,13 +76,24 @@ impl CsvRecorder {
         if !path.exists() {
             return Ok(rec);
         }
-        let csv_err = |source| CoreError::Csv { path: path.to_owned(), source };
+        let csv_err = |source| CoreError::Csv {
+            path: path.to_owned(),
+            source,
+        };
         let mut rd = csv::Reader::from_path(path).map_err(csv_err)?;
-        rec.header = rd.headers().map_err(csv_err)?.iter().map(str::to_owned).collect();
+        rec.header = rd
+            .headers()
+            .map_err(csv_err)?
+            .iter()
+            .map(str::to_owned)
+            .collect();
         let col = rec.header.iter().position(|h| h == key);
         for r in rd.records() {
             let r = r.map_err(csv_err)?;
-            let keep = col.and_then(|c| r.get(c)).and_then(|v| v.parse::<f64>().ok()).is_none_or(|v| v <= upto);
+            let keep = col
+                .and_then(|c| r.get(c))
+                .and_then(|v| v.parse::<f64>().ok())
+                .is_none_or(|v| v <= upto);
             if keep {
                 rec.lines.push(r.iter().map(str::to_owned).collect());
             }
@@ -98,12 +113,17 @@ impl CsvRecorder {
 
     fn flush(&self) -> CoreResult<()> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let csv_err = |source| CoreError::Csv { path: self.path.clone(), source };
+        let csv_err = |source| CoreError::Csv {
+            path: self.path.clone(),
+            source,
+        };
         w.write_record(&self.header).map_err(csv_err)?;
         for l in &self.lines {
             w.write_record(l).map_err(csv_err)?;
         }
-        let bytes = w.into_inner().map_err(|e| CoreError::io(&self.path, e.into_error()))?;
+        let bytes = w
+            .into_inner()
+            .map_err(|e| CoreError::io(&self.path, e.into_error()))?;
         write_atomic(&self.path, &bytes)
     }
 }
@@ -114,9 +134,14 @@ impl Recorder for CsvRecorder {
         if self.header.is_empty() {
             self.header = names;
         } else if self.header != names {
-            return Err(CoreError::Columns { path: self.path.clone(), expected: self.header.clone(), got: names });
+            return Err(CoreError::Columns {
+                path: self.path.clone(),
+                expected: self.header.clone(),
+                got: names,
+            });
         }
-        self.lines.push(row.iter().map(|(_, v)| v.render()).collect());
+        self.lines
+            .push(row.iter().map(|(_, v)| v.render()).collect());
         self.flush()
     }
 }
@@ -126,7 +151,11 @@ mod tests {
     use super::*;
 
     fn row(step: i64, x: f64) -> Record {
-        vec![("step".into(), Value::Int(step)), ("x".into(), Value::Float(x)), ("e".into(), Value::Empty)]
+        vec![
+            ("step".into(), Value::Int(step)),
+            ("x".into(), Value::Float(x)),
+            ("e".into(), Value::Empty),
+        ]
     }
 
     #[test]

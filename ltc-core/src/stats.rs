@@ -16,7 +16,11 @@ pub struct RunningMeanStd {
 impl RunningMeanStd {
     /// Mean 0, variance 1, count 1e-4.
     pub fn new(dim: usize) -> Self {
-        Self { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
+        Self {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 1e-4,
+        }
     }
 
     /// Dimension.
@@ -76,14 +80,24 @@ mod tests {
 
     #[test]
     fn batched_updates_match_direct_moments() {
-        let data: Vec<f32> = (0..100).map(|i| (i as f32 * 0.37).sin() * 3.0 + 1.0).collect();
+        let data: Vec<f32> = (0..100)
+            .map(|i| (i as f32 * 0.37).sin() * 3.0 + 1.0)
+            .collect();
         let mut rms = RunningMeanStd::new(1);
         for chunk in data.chunks(7) {
             rms.update(chunk);
         }
         let mean = data.iter().map(|&x| f64::from(x)).sum::<f64>() / 100.0;
-        let var = data.iter().map(|&x| (f64::from(x) - mean).powi(2)).sum::<f64>() / 100.0;
-        assert!((rms.mean[0] - mean).abs() < 1e-4, "{} vs {mean}", rms.mean[0]);
+        let var = data
+            .iter()
+            .map(|&x| (f64::from(x) - mean).powi(2))
+            .sum::<f64>()
+            / 100.0;
+        assert!(
+            (rms.mean[0] - mean).abs() < 1e-4,
+            "{} vs {mean}",
+            rms.mean[0]
+        );
         assert!((rms.var[0] - var).abs() < 1e-3, "{} vs {var}", rms.var[0]);
         let mut out = Vec::new();
         rms.normalize_into(&[mean as f32 + 100.0], 5.0, &mut out);

@@ -59,7 +59,9 @@ pub struct VecEnv {
 impl VecEnv {
     /// Wraps `envs` (at least one, all with the same dimensions). With `parallel`, steps run on rayon's current pool.
     pub fn new(envs: Vec<Box<dyn Env>>, parallel: bool) -> CoreResult<Self> {
-        let first = envs.first().ok_or_else(|| CoreError::Shape("VecEnv needs at least one environment".into()))?;
+        let first = envs
+            .first()
+            .ok_or_else(|| CoreError::Shape("VecEnv needs at least one environment".into()))?;
         let spec = first.spec().clone();
         for (i, e) in envs.iter().enumerate() {
             let s = e.spec();
@@ -71,7 +73,14 @@ impl VecEnv {
             }
         }
         let n = envs.len();
-        let slots = envs.into_iter().map(|env| Slot { env, ret: 0.0, len: 0 }).collect();
+        let slots = envs
+            .into_iter()
+            .map(|env| Slot {
+                env,
+                ret: 0.0,
+                len: 0,
+            })
+            .collect();
         Ok(Self {
             slots,
             obs: vec![0.0; n * spec.obs_dim],
@@ -92,6 +101,11 @@ impl VecEnv {
         &self.spec
     }
 
+    /// The data of the latest [`VecEnv::step`].
+    pub fn last_step(&self) -> &VecStep {
+        &self.last
+    }
+
     /// Current observations, `num_envs × obs_dim`, row-major.
     pub fn obs(&self) -> &[f32] {
         &self.obs
@@ -100,7 +114,12 @@ impl VecEnv {
     /// Resets every environment; environment `i` is seeded with `derive_seed(seed, "env", i)`.
     pub fn reset(&mut self, seed: u64) -> &[f32] {
         let d = self.spec.obs_dim;
-        for (i, (slot, o)) in self.slots.iter_mut().zip(self.obs.chunks_mut(d)).enumerate() {
+        for (i, (slot, o)) in self
+            .slots
+            .iter_mut()
+            .zip(self.obs.chunks_mut(d))
+            .enumerate()
+        {
             slot.env.reset(Some(derive_seed(seed, "env", i as u64)), o);
             slot.ret = 0.0;
             slot.len = 0;
@@ -113,13 +132,17 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[f32]) -> CoreResult<&VecStep> {
         let (n, d, a) = (self.slots.len(), self.spec.obs_dim, self.spec.act_dim);
         if actions.len() != n * a {
-            return Err(CoreError::Shape(format!("actions have length {}, expected {n} × {a}", actions.len())));
+            return Err(CoreError::Shape(format!(
+                "actions have length {}, expected {n} × {a}",
+                actions.len()
+            )));
         }
         let last = &mut self.last;
         last.final_obs.resize(n * d, 0.0);
-        let work = |((slot, out), (act, fin)): ((&mut Slot, &mut StepOutcome), (&[f32], &mut [f32]))| {
-            *out = slot.env.step(act, fin);
-        };
+        let work =
+            |((slot, out), (act, fin)): ((&mut Slot, &mut StepOutcome), (&[f32], &mut [f32]))| {
+                *out = slot.env.step(act, fin);
+            };
         let pairs = self.slots.iter_mut().zip(self.outcomes.iter_mut());
         let data = actions.chunks(a).zip(last.final_obs.chunks_mut(d));
         if self.parallel && n > 1 {

@@ -3,7 +3,9 @@
 
 use std::f64::consts::PI;
 
-use ltc_core::{ConfigError, Env, EnvSpec, ObsGroup, SeedStream, StepInfo, StepOutcome, check_positive};
+use ltc_core::{
+    ConfigError, Env, EnvSpec, ObsGroup, SeedStream, StepInfo, StepOutcome, check_positive,
+};
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
@@ -29,7 +31,15 @@ pub struct PendulumConfig {
 
 impl Default for PendulumConfig {
     fn default() -> Self {
-        Self { g: 10.0, m: 1.0, l: 1.0, dt: 0.05, max_speed: 8.0, max_torque: 2.0, max_episode_steps: 200 }
+        Self {
+            g: 10.0,
+            m: 1.0,
+            l: 1.0,
+            dt: 0.05,
+            max_speed: 8.0,
+            max_torque: 2.0,
+            max_episode_steps: 200,
+        }
     }
 }
 
@@ -82,11 +92,25 @@ impl Pendulum {
             act_high: vec![mt],
             max_episode_steps: cfg.max_episode_steps,
             obs_groups: vec![
-                ObsGroup { name: "cos_sin_theta".into(), range: 0..2, scaling: "cos θ, sin θ".into() },
-                ObsGroup { name: "theta_dot".into(), range: 2..3, scaling: "rad/s".into() },
+                ObsGroup {
+                    name: "cos_sin_theta".into(),
+                    range: 0..2,
+                    scaling: "cos θ, sin θ".into(),
+                },
+                ObsGroup {
+                    name: "theta_dot".into(),
+                    range: 2..3,
+                    scaling: "rad/s".into(),
+                },
             ],
         };
-        Self { cfg, spec, state: [0.0, 0.0], steps: 0, rng: SeedStream::seed_from_u64(0) }
+        Self {
+            cfg,
+            spec,
+            state: [0.0, 0.0],
+            steps: 0,
+            rng: SeedStream::seed_from_u64(0),
+        }
     }
 
     /// Sets the state (θ, θ̇) directly, as tests replaying a known trajectory need.

@@ -3,6 +3,9 @@
 use ltc_core::{ConfigError, Env};
 use serde::{Deserialize, Serialize};
 
+use crate::catch::{CatchConfig, Task, build_catch_env};
+use crate::hand::HandConfig;
+use crate::objects::ObjectsConfig;
 use crate::pendulum::{Pendulum, PendulumConfig};
 
 /// `[env]`: the environment id and each environment's own table.
@@ -13,11 +16,23 @@ pub struct EnvConfig {
     pub id: String,
     /// Pendulum-v1 constants (used when `id = "pendulum"`).
     pub pendulum: PendulumConfig,
+    /// Throw-catch task constants (used when `id` is one of the eight catch tasks; `catch.task` is set from `id`).
+    pub catch: CatchConfig,
+    /// The Shadow-style hand (catch tasks; its `solver` table is not used there, `catch.physics` is).
+    pub hand: HandConfig,
+    /// The object catalog (catch tasks).
+    pub objects: ObjectsConfig,
 }
 
 impl Default for EnvConfig {
     fn default() -> Self {
-        Self { id: "pendulum".into(), pendulum: PendulumConfig::default() }
+        Self {
+            id: "pendulum".into(),
+            pendulum: PendulumConfig::default(),
+            catch: CatchConfig::default(),
+            hand: HandConfig::default(),
+            objects: ObjectsConfig::default(),
+        }
     }
 }
 
@@ -32,11 +47,23 @@ pub struct EnvEntry {
 
 /// Every environment this crate can build.
 pub fn env_entries() -> Vec<EnvEntry> {
-    vec![EnvEntry { id: "pendulum", description: "Gymnasium Pendulum-v1 (3-dim observation, 1-dim torque)" }]
+    let mut v = vec![EnvEntry {
+        id: "pendulum",
+        description: "Gymnasium Pendulum-v1 (3-dim observation, 1-dim torque)",
+    }];
+    v.extend(Task::ALL.map(|t| EnvEntry {
+        id: t.id(),
+        description: t.description(),
+    }));
+    v
 }
 
 fn allowed_ids() -> String {
-    env_entries().iter().map(|e| e.id).collect::<Vec<_>>().join(", ")
+    env_entries()
+        .iter()
+        .map(|e| e.id)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl EnvConfig {
@@ -44,18 +71,48 @@ impl EnvConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         match self.id.as_str() {
             "pendulum" => self.pendulum.validate(),
-            other => Err(ConfigError::new("env.id", format!("unknown environment `{other}`; allowed: {}", allowed_ids()))),
+            id if Task::from_id(id).is_some() => self
+                .catch_config(id)
+                .validate()
+                .and(self.objects.validate()),
+            other => Err(ConfigError::new(
+                "env.id",
+                format!("unknown environment `{other}`; allowed: {}", allowed_ids()),
+            )),
         }
     }
 
     /// Builds environment number `index` of a vector of `count` (the index lets multi-object tasks assign an
     /// object per environment).
     pub fn build(&self, index: usize, count: usize) -> Result<Box<dyn Env>, ConfigError> {
-        let _ = (index, count);
         self.validate()?;
         match self.id.as_str() {
             "pendulum" => Ok(Box::new(Pendulum::new(self.pendulum.clone()))),
-            other => Err(ConfigError::new("env.id", format!("unknown environment `{other}`; allowed: {}", allowed_ids()))),
+            id if Task::from_id(id).is_some() => {
+                let env = build_catch_env(
+                    &self.catch_config(id),
+                    &self.hand,
+                    &self.objects,
+                    index,
+                    count,
+                )
+                .map_err(|e| ConfigError::new("env", e.to_string()))?;
+                Ok(Box::new(env))
+            }
+            other => Err(ConfigError::new(
+                "env.id",
+                format!("unknown environment `{other}`; allowed: {}", allowed_ids()),
+            )),
+        }
+    }
+}
+
+impl EnvConfig {
+    /// `catch` with `task` set from the catch task id `id`.
+    fn catch_config(&self, id: &str) -> CatchConfig {
+        CatchConfig {
+            task: Task::from_id(id).unwrap_or_default(),
+            ..self.catch.clone()
         }
     }
 }

@@ -3,9 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-use ltc_envs::objects::{ObjectCatalog, ObjectError, ObjectSource, ObjectsConfig, ShapeClass, find_spec};
+use ltc_envs::objects::{
+    ObjectCatalog, ObjectError, ObjectSource, ObjectsConfig, ShapeClass, find_spec,
+};
 
-const COLLECTION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/objects/pybullet-urdf-models");
+const COLLECTION: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../shared/objects/pybullet-urdf-models"
+);
 
 fn collection() -> PathBuf {
     let p = PathBuf::from(COLLECTION);
@@ -18,29 +23,52 @@ fn collection() -> PathBuf {
 }
 
 fn dir_config(dir: &Path) -> ObjectsConfig {
-    ObjectsConfig { source: ObjectSource::Dir, dir: dir.to_path_buf(), ..Default::default() }
+    ObjectsConfig {
+        source: ObjectSource::Dir,
+        dir: dir.to_path_buf(),
+        ..Default::default()
+    }
 }
 
 #[test]
 fn five_real_models_load_with_measured_extents() {
     let cat = ObjectCatalog::load(&dir_config(&collection())).expect("collection loads");
     // (name, expected number of convex pieces in collision.obj)
-    for (name, pieces) in [("banana", 5), ("poker", 1), ("mug", 62), ("bowl", 104), ("scissors", 13)] {
+    for (name, pieces) in [
+        ("banana", 5),
+        ("poker", 1),
+        ("mug", 62),
+        ("bowl", 104),
+        ("scissors", 13),
+    ] {
         let o = cat.get(name).expect(name);
         assert_eq!(o.source, ObjectSource::Dir);
         assert_eq!(o.num_pieces, pieces, "{name}");
-        assert!(o.path.as_ref().is_some_and(|p| p.ends_with("collision.obj")), "{name}");
+        assert!(
+            o.path
+                .as_ref()
+                .is_some_and(|p| p.ends_with("collision.obj")),
+            "{name}"
+        );
         let want = find_spec(name).expect("known").extents_mm;
         let aabb = o.shape.compute_local_aabb();
         let got = (aabb.maxs - aabb.mins) * 1e3;
         for k in 0..3 {
             // §8.2 rounds to the millimetre.
-            assert!((got[k] - want[k]).abs() < 1.0, "{name} axis {k}: {} vs {}", got[k], want[k]);
+            assert!(
+                (got[k] - want[k]).abs() < 1.0,
+                "{name} axis {k}: {} vs {}",
+                got[k],
+                want[k]
+            );
         }
         let c = (aabb.maxs + aabb.mins) * 0.5;
         assert!(c.abs().max_element() < 1e-5, "{name} not re-centred: {c:?}");
         let mp = o.nominal_mass_properties();
-        assert!(mp.mass() > 0.0 && mp.principal_inertia().min_element() > 0.0, "{name}");
+        assert!(
+            mp.mass() > 0.0 && mp.principal_inertia().min_element() > 0.0,
+            "{name}"
+        );
     }
     // The bowl is concave: its compound encloses much less volume than its convex hull would (a solid dish).
     let bowl = cat.get("bowl").expect("bowl");
@@ -52,15 +80,21 @@ fn five_real_models_load_with_measured_extents() {
 
 #[test]
 fn real_meshes_cluster_as_the_paper() {
-    let cat = ObjectCatalog::load(&dir_config(&collection())).expect("collection loads");
-    let class = |n: &str| cat.get(n).expect(n).class;
-    for (names, want) in [
-        (["banana", "pen", "fork"], ShapeClass::Elongated),
-        (["poker", "plate", "scissors"], ShapeClass::Flat),
-        (["apple", "orange", "mug"], ShapeClass::Regular),
-    ] {
-        for n in names {
-            assert_eq!(class(n), want, "{n}");
+    for seed in [0, 1, 2] {
+        let cfg = ObjectsConfig {
+            feature_seed: seed,
+            ..dir_config(&collection())
+        };
+        let cat = ObjectCatalog::load(&cfg).expect("collection loads");
+        let class = |n: &str| cat.get(n).expect(n).class;
+        for (names, want) in [
+            (["banana", "pen", "fork"], ShapeClass::Elongated),
+            (["poker", "plate", "scissors"], ShapeClass::Flat),
+            (["apple", "orange", "mug"], ShapeClass::Regular),
+        ] {
+            for n in names {
+                assert_eq!(class(n), want, "{n} with seed {seed}");
+            }
         }
     }
 }
@@ -77,29 +111,47 @@ fn missing_and_malformed_files_name_object_and_path() {
     let d = scratch("bad");
     let poker = d.join("models").join("poker_1");
     std::fs::create_dir_all(&poker).expect("mkdir");
-    let cfg = ObjectsConfig { train: vec!["poker".into(), "apple".into()], test: vec![], ..dir_config(&d) };
-    let cfg = ObjectsConfig { split: ltc_envs::objects::SplitSelection::Train, ..cfg };
+    let cfg = ObjectsConfig {
+        train: vec!["poker".into(), "apple".into()],
+        test: vec![],
+        ..dir_config(&d)
+    };
+    let cfg = ObjectsConfig {
+        split: ltc_envs::objects::SplitSelection::Train,
+        ..cfg
+    };
 
     // No model.urdf at all.
-    let e = ObjectCatalog::load(&cfg).err().expect("missing urdf");
+    let e = ObjectCatalog::load(&cfg).expect_err("missing urdf");
     assert!(matches!(e, ObjectError::Io { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("`poker`") && msg.contains("poker_1/model.urdf"), "{msg}");
+    assert!(
+        msg.contains("`poker`") && msg.contains("poker_1/model.urdf"),
+        "{msg}"
+    );
 
     // URDF present, collision mesh missing.
     std::fs::copy(src.join("model.urdf"), poker.join("model.urdf")).expect("copy");
-    let msg = ObjectCatalog::load(&cfg).err().expect("missing obj").to_string();
-    assert!(msg.contains("`poker`") && msg.contains("collision.obj"), "{msg}");
+    let msg = ObjectCatalog::load(&cfg)
+        .expect_err("missing obj")
+        .to_string();
+    assert!(
+        msg.contains("`poker`") && msg.contains("collision.obj"),
+        "{msg}"
+    );
 
     // Malformed mesh.
     std::fs::write(poker.join("collision.obj"), "v 0 0 0\nv 1 0\n").expect("write");
-    let e = ObjectCatalog::load(&cfg).err().expect("malformed obj");
+    let e = ObjectCatalog::load(&cfg).expect_err("malformed obj");
     assert!(matches!(e, ObjectError::Malformed { .. }), "{e}");
     assert!(e.to_string().contains("line 2"), "{e}");
 
     // Malformed URDF.
     std::fs::write(poker.join("model.urdf"), "<robot name=\"x\"><link></robot>").expect("write");
-    let e = ObjectCatalog::load(&cfg).err().expect("malformed urdf");
-    assert!(matches!(e, ObjectError::Malformed { .. }) && e.to_string().contains("model.urdf"), "{e}");
+    let e = ObjectCatalog::load(&cfg).expect_err("malformed urdf");
+    assert!(
+        matches!(e, ObjectError::Malformed { .. }) && e.to_string().contains("model.urdf"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

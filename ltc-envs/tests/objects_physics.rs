@@ -2,7 +2,9 @@
 //! tunnelling or jitter, with nominal and randomized physical parameters. Bodies use the config's damping
 //! (angular 0.5 /s, see `ObjectsConfig::angular_damping`); rapier's default 1/60 s step, one step per control step.
 
-use ltc_envs::objects::{CatalogObject, ObjectCatalog, ObjectParams, ObjectsConfig, sample_randomization};
+use ltc_envs::objects::{
+    CatalogObject, ObjectCatalog, ObjectParams, ObjectsConfig, sample_randomization,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
@@ -35,7 +37,12 @@ fn lowest_point(world: &PhysicsWorld, body: RigidBodyHandle) -> f32 {
             let c = &world.colliders[*h];
             let pose = c.position();
             let hull = c.shape().as_convex_polyhedron()?;
-            Some(hull.points().iter().map(|p| (pose * *p).z).fold(f32::INFINITY, f32::min))
+            Some(
+                hull.points()
+                    .iter()
+                    .map(|p| (pose * *p).z)
+                    .fold(f32::INFINITY, f32::min),
+            )
         })
         .fold(f32::INFINITY, f32::min)
 }
@@ -46,23 +53,40 @@ fn drop_on_palm(object: &CatalogObject, params: &ObjectParams) -> Trace {
 
 /// Drops `object` with its lowest point `height` above the palm and initial downward speed `speed` (m/s), for 4 s
 /// of 1/60 s control steps split into `substeps` rapier steps. Recording stops if the object rolls off the palm.
-fn drop_with(object: &CatalogObject, params: &ObjectParams, height: f32, speed: f32, substeps: usize) -> Trace {
+fn drop_with(
+    object: &CatalogObject,
+    params: &ObjectParams,
+    height: f32,
+    speed: f32,
+    substeps: usize,
+) -> Trace {
     let cfg = ObjectsConfig::default();
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters.dt = 1.0 / (60.0 * substeps as f32);
-    let palm = ColliderBuilder::cuboid(PALM_HALF, PALM_HALF, 0.01).friction(1.0).build();
+    let palm = ColliderBuilder::cuboid(PALM_HALF, PALM_HALF, 0.01)
+        .friction(1.0)
+        .build();
     world.insert_collider(palm, None);
     let half_z = 0.5 * object.extents[2] * params.scale;
     let start = Vector::new(0.0, 0.0, PALM_TOP + half_z + height);
     let body = world.insert_body(
-        cfg.body_builder().translation(start).linvel(Vector::new(0.0, 0.0, -speed)),
+        cfg.body_builder()
+            .translation(start)
+            .linvel(Vector::new(0.0, 0.0, -speed)),
     );
     for c in object.colliders(params) {
         world.insert_collider(c, Some(body));
     }
     let steps = 480 * substeps; // 8 s
-    let mut trace = Trace { min_bottom: f32::INFINITY, final_bottom: 0.0, late_speed: 0.0, late_spin: 0.0, late_drift: 0.0, left_palm: false };
+    let mut trace = Trace {
+        min_bottom: f32::INFINITY,
+        final_bottom: 0.0,
+        late_speed: 0.0,
+        late_spin: 0.0,
+        late_drift: 0.0,
+        left_palm: false,
+    };
     let mut late_start = None;
     for step in 0..steps {
         world.step();
@@ -95,18 +119,38 @@ fn check(name: &str, t: &Trace, max_dip: f32) {
         t.min_bottom, t.final_bottom, t.late_speed, t.late_spin, t.late_drift
     );
     assert!(!t.left_palm, "{name} rolled off the palm");
-    assert!(t.min_bottom > PALM_TOP - max_dip, "{name} sank into the palm: lowest point {} m", t.min_bottom);
+    assert!(
+        t.min_bottom > PALM_TOP - max_dip,
+        "{name} sank into the palm: lowest point {} m",
+        t.min_bottom
+    );
     // Rapier leaves up to `normalized_allowed_linear_error` (1 mm) of penetration uncorrected.
-    assert!((t.final_bottom - PALM_TOP).abs() < 1.5e-3, "{name} not resting on the palm: bottom {} m", t.final_bottom);
-    assert!(t.late_speed < 5e-3 && t.late_spin < 5e-2, "{name} jitters: {} m/s, {} rad/s", t.late_speed, t.late_spin);
-    assert!(t.late_drift < 5e-4, "{name} drifts {} m in the last second", t.late_drift);
+    assert!(
+        (t.final_bottom - PALM_TOP).abs() < 1.5e-3,
+        "{name} not resting on the palm: bottom {} m",
+        t.final_bottom
+    );
+    assert!(
+        t.late_speed < 5e-3 && t.late_spin < 5e-2,
+        "{name} jitters: {} m/s, {} rad/s",
+        t.late_speed,
+        t.late_spin
+    );
+    assert!(
+        t.late_drift < 5e-4,
+        "{name} drifts {} m in the last second",
+        t.late_drift
+    );
 }
 
 #[test]
 fn every_embedded_object_settles_on_a_flat_palm() {
     let cfg = ObjectsConfig::default();
     let cat = ObjectCatalog::load(&cfg).expect("catalog");
-    let nominal = ObjectParams { scale: 1.0, ..ObjectParams::nominal(&cfg.randomization) };
+    let nominal = ObjectParams {
+        scale: 1.0,
+        ..ObjectParams::nominal(&cfg.randomization)
+    };
     let mut deep = Vec::new();
     for o in cat.objects() {
         let t = drop_on_palm(o, &nominal);
@@ -128,11 +172,19 @@ fn every_embedded_object_settles_on_a_flat_palm() {
 fn thrown_objects_do_not_tunnel_through_the_palm() {
     let cfg = ObjectsConfig::default();
     let cat = ObjectCatalog::load(&cfg).expect("catalog");
-    let nominal = ObjectParams { scale: 1.0, ..ObjectParams::nominal(&cfg.randomization) };
+    let nominal = ObjectParams {
+        scale: 1.0,
+        ..ObjectParams::nominal(&cfg.randomization)
+    };
     for o in cat.objects() {
         for speed in [4.0, 15.0] {
             let t = drop_with(o, &nominal, 0.2, speed, 1);
-            assert!(t.min_bottom > PALM_TOP - 0.01, "{} at {speed} m/s went into the palm: {} m", o.name, t.min_bottom);
+            assert!(
+                t.min_bottom > PALM_TOP - 0.01,
+                "{} at {speed} m/s went into the palm: {} m",
+                o.name,
+                t.min_bottom
+            );
             // A round object may bounce and roll off the palm's edge; if it stayed, it rests on top.
             assert!(
                 t.left_palm || (t.final_bottom - PALM_TOP).abs() < 1.5e-3,
@@ -148,20 +200,103 @@ fn thrown_objects_do_not_tunnel_through_the_palm() {
 fn randomized_light_and_heavy_instances_settle() {
     let cfg = ObjectsConfig::default();
     let cat = ObjectCatalog::load(&cfg).expect("catalog");
-    let fixed = ltc_envs::objects::RandomizationConfig { random_orientation: false, ..cfg.randomization.clone() };
+    let fixed = ltc_envs::objects::RandomizationConfig {
+        random_orientation: false,
+        ..cfg.randomization.clone()
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for name in ["poker", "banana", "mug", "bowl", "scissors"] {
         let o = cat.get(name).expect(name);
         for _ in 0..3 {
             let p = sample_randomization(&fixed, &mut rng);
             let t = drop_on_palm(o, &p);
-            check(&format!("{name} (mass {:.3} kg, scale {:.3})", p.mass, p.scale), &t, 0.003);
+            check(
+                &format!("{name} (mass {:.3} kg, scale {:.3})", p.mass, p.scale),
+                &t,
+                0.003,
+            );
         }
         for mass in [0.01, 0.1] {
-            let p = ObjectParams { mass, ..ObjectParams::nominal(&fixed) };
+            let p = ObjectParams {
+                mass,
+                ..ObjectParams::nominal(&fixed)
+            };
             check(&format!("{name} at {mass} kg"), &drop_on_palm(o, &p), 0.003);
-            let physical = ObjectParams { inertia_from_shape: true, ..p };
-            check(&format!("{name} at {mass} kg, shape inertia"), &drop_on_palm(o, &physical), 0.003);
+            let physical = ObjectParams {
+                inertia_from_shape: true,
+                ..p
+            };
+            check(
+                &format!("{name} at {mass} kg, shape inertia"),
+                &drop_on_palm(o, &physical),
+                0.003,
+            );
         }
     }
+}
+
+/// Canary for the rapier 0.36.1 defect that makes `CatalogObject::colliders` attach one collider per piece instead
+/// of one compound: two boxes 8 mm apart in height, as a compound on one body, rest with the lower box sunk about
+/// 3 mm into the palm; the same boxes as two colliders of the body rest on it. If this test fails because the
+/// compound rests correctly, rapier has fixed the defect and a compound collider would do.
+#[test]
+fn rapier_compound_with_a_height_step_sinks_but_separate_colliders_do_not() {
+    let half = Vector::new(0.02, 0.01, 0.004);
+    let offsets = [
+        Vector::new(-0.03, 0.0, -0.004),
+        Vector::new(0.03, 0.0, 0.004),
+    ];
+    let lowest_box = |compound: bool| {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.insert_collider(
+            ColliderBuilder::cuboid(PALM_HALF, PALM_HALF, 0.01).build(),
+            None,
+        );
+        let body =
+            world.insert_body(RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, 0.05)));
+        if compound {
+            let parts = offsets.iter().map(|o| {
+                (
+                    Pose::from_translation(*o),
+                    SharedShape::cuboid(half.x, half.y, half.z),
+                )
+            });
+            world.insert_collider(
+                ColliderBuilder::compound(parts.collect()).density(100.0),
+                Some(body),
+            );
+        } else {
+            for o in offsets {
+                world.insert_collider(
+                    ColliderBuilder::cuboid(half.x, half.y, half.z)
+                        .translation(o)
+                        .density(100.0),
+                    Some(body),
+                );
+            }
+        }
+        for _ in 0..240 {
+            world.step();
+        }
+        let pose = *world.bodies[body].position();
+        offsets
+            .iter()
+            .map(|o| {
+                SharedShape::cuboid(half.x, half.y, half.z)
+                    .compute_aabb(&(pose * Pose::from_translation(*o)))
+                    .mins
+                    .z
+            })
+            .fold(f32::INFINITY, f32::min)
+    };
+    let (compound, separate) = (lowest_box(true), lowest_box(false));
+    assert!(
+        compound < PALM_TOP - 0.002,
+        "compound now rests correctly ({compound} m): rapier fixed the defect"
+    );
+    assert!(
+        (separate - PALM_TOP).abs() < 1e-3,
+        "separate colliders should rest on the palm: {separate} m"
+    );
 }

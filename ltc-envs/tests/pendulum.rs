@@ -12,11 +12,20 @@ fn golden_path() -> PathBuf {
 #[test]
 fn replays_gymnasium_golden_trajectory() {
     let path = golden_path();
-    assert!(path.exists(), "this test needs {} (the shared reference folder beside the workspace)", path.display());
+    assert!(
+        path.exists(),
+        "this test needs {} (the shared reference folder beside the workspace)",
+        path.display()
+    );
     let mut rd = csv::Reader::from_path(&path).expect("open golden csv");
     let rows: Vec<Vec<f64>> = rd
         .records()
-        .map(|r| r.expect("row").iter().map(|v| v.parse::<f64>().unwrap_or(f64::NAN)).collect())
+        .map(|r| {
+            r.expect("row")
+                .iter()
+                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect();
     assert_eq!(rows.len(), 201);
     let mut env = Pendulum::new(PendulumConfig::default());
@@ -25,7 +34,12 @@ fn replays_gymnasium_golden_trajectory() {
     env.observe(&mut obs);
     for (t, row) in rows.iter().enumerate() {
         for k in 0..3 {
-            assert!((f64::from(obs[k]) - row[1 + k]).abs() < 1e-4, "t={t} obs[{k}] {} vs {}", obs[k], row[1 + k]);
+            assert!(
+                (f64::from(obs[k]) - row[1 + k]).abs() < 1e-4,
+                "t={t} obs[{k}] {} vs {}",
+                obs[k],
+                row[1 + k]
+            );
         }
         if t == 200 {
             break;
@@ -33,7 +47,12 @@ fn replays_gymnasium_golden_trajectory() {
         let a = (2.0 * (0.1 * t as f64).sin()) as f32;
         assert!((f64::from(a) - row[4]).abs() < 1e-6, "action at t={t}");
         let out = env.step(&[a], &mut obs);
-        assert!((f64::from(out.reward) - row[5]).abs() < 1e-4, "t={t} reward {} vs {}", out.reward, row[5]);
+        assert!(
+            (f64::from(out.reward) - row[5]).abs() < 1e-4,
+            "t={t} reward {} vs {}",
+            out.reward,
+            row[5]
+        );
         assert_eq!(out.truncated, t == 199, "truncation at t={t}");
         assert!(!out.terminated);
     }

@@ -1,15 +1,17 @@
 //! Accuracy of a step configuration against a reference configuration, for choosing the speed levers.
 //!
-//! Two facing hands with the 100 g box resting on the first (the bench's `rest` scene) are driven by the same
-//! sequence of random joint targets, each held for 30 control steps, once with the configuration under test and once
-//! with the reference (rapier's 4 solver iterations at 2 × 1/120 s). Reported: the largest joint difference at the end
+//! Tracking: one hand (no contacts, so the runs cannot diverge chaotically) is driven by the same sequence of random
+//! joint targets and base wrenches, each held for 90 control steps (1.5 s), once with the configuration under test and once
+//! with the reference. Load: two facing hands with mid targets and the 100 g box resting on the first (the bench's
+//! `rest` scene) are stepped for 2 s and their joints compared. The reference is rapier's 4 solver iterations at 2 × 1/120 s, joint motors as servos and the MJCF
+//! `frictionloss` kept (the most literal translation of the MJCF). Reported: the largest joint difference at the end
 //! of each hold (settled tracking), the largest difference at any step, the wrist sag under the box with mid targets,
 //! and the largest joint separation (distance between a joint's anchor seen from parent and child).
 
-use rapier3d::math::Real;
+use rapier3d::math::{Real, Vector};
 use serde::Serialize;
 
-use super::config::{HandConfig, SolverConfig};
+use super::config::{HandConfig, ServoModel, SolverConfig};
 use super::error::HandResult;
 use super::model::{HandModel, NUM_ACTUATORS};
 use super::scene::{HandScene, SceneKind};
@@ -21,14 +23,22 @@ pub struct AccuracyReport {
     pub solver: SolverConfig,
     /// The reference configuration.
     pub reference: SolverConfig,
-    /// Largest |q − q_ref| over all 48 joints at the end of each 30-step hold.
+    /// Largest |q − q_ref| over the 24 joints at the end of each 90-step hold.
     pub settled_max_abs_diff: Real,
+    /// Joint (0..24) where `settled_max_abs_diff` occurred.
+    pub settled_worst_joint: usize,
     /// Largest |q − q_ref| at any control step.
     pub any_step_max_abs_diff: Real,
+    /// Largest |q − q_ref| over all joints of both hands after 2 s holding the box with mid targets.
+    pub loaded_max_abs_diff: Real,
+    /// Joint (0..48, hand 1 from 24) where `loaded_max_abs_diff` occurred.
+    pub loaded_worst_joint: usize,
     /// Wrist (WRJ1, WRJ0) deviation from its target on the loaded hand with mid targets, this configuration.
     pub wrist_sag: [Real; 2],
     /// The same for the reference.
     pub wrist_sag_reference: [Real; 2],
+    /// Largest distance between the base origins of the two runs (m; free bases only, 0 when fixed).
+    pub base_max_distance: Real,
     /// Largest joint separation seen in either run.
     pub max_joint_separation: Real,
     /// Whether every value stayed finite.
@@ -37,63 +47,122 @@ pub struct AccuracyReport {
 
 /// The reference step: 2 × 1/120 s, 4 solver iterations, 1 internal PGS iteration (rapier's defaults).
 pub fn reference_solver() -> SolverConfig {
-    SolverConfig { substeps: 2, num_solver_iterations: 4, num_internal_pgs_iterations: 1, ..SolverConfig::default() }
+    SolverConfig {
+        substeps: 2,
+        num_solver_iterations: 4,
+        num_internal_pgs_iterations: 1,
+        num_internal_stabilization_iterations: 1,
+        ..SolverConfig::default()
+    }
 }
 
-/// Runs the comparison described in the module doc (`holds` random holds of 30 control steps, seeded by `seed`).
-pub fn compare_to_reference(model: &HandModel, cfg: &HandConfig, holds: usize, seed: u64) -> HandResult<AccuracyReport> {
-    let reference = HandConfig { solver: reference_solver(), ..cfg.clone() };
-    let (traj, sep_a, fin_a) = track(model, cfg, holds, seed)?;
-    let (traj_ref, sep_b, fin_b) = track(model, &reference, holds, seed)?;
-    let (mut settled, mut any) = (0.0_f32, 0.0_f32);
+/// Runs the comparison described in the module doc (`holds` random holds of 90 control steps, seeded by `seed`).
+pub fn compare_to_reference(
+    model: &HandModel,
+    cfg: &HandConfig,
+    holds: usize,
+    seed: u64,
+) -> HandResult<AccuracyReport> {
+    let reference = HandConfig {
+        solver: reference_solver(),
+        servo: ServoModel::Motor,
+        joint_frictionloss: true,
+        ..cfg.clone()
+    };
+    let (traj, base, sep_a, fin_a) = track(model, cfg, holds, seed)?;
+    let (traj_ref, base_ref, sep_b, fin_b) = track(model, &reference, holds, seed)?;
+    let (loaded, mid) = loaded_pose(model, cfg)?;
+    let (loaded_ref, _) = loaded_pose(model, &reference)?;
+    let base_max_distance = base
+        .iter()
+        .zip(&base_ref)
+        .fold(0.0_f32, |m, (a, b)| m.max((*a - *b).length()));
+    let (mut settled, mut any, mut settled_worst_joint) = (0.0_f32, 0.0_f32, 0);
     for (step, (a, b)) in traj.iter().zip(&traj_ref).enumerate() {
-        let d = a.iter().zip(b).fold(0.0_f32, |m, (x, y)| m.max((x - y).abs()));
+        let (j, d) = worst(a, b);
         any = any.max(d);
-        if (step + 1) % 30 == 0 {
-            settled = settled.max(d);
+        if (step + 1) % HOLD == 0 && d > settled {
+            settled = d;
+            settled_worst_joint = j;
         }
     }
+    let (loaded_worst_joint, loaded_max_abs_diff) = worst(&loaded, &loaded_ref);
     Ok(AccuracyReport {
         solver: cfg.solver.clone(),
         reference: reference.solver.clone(),
         settled_max_abs_diff: settled,
         any_step_max_abs_diff: any,
-        wrist_sag: wrist_sag(model, cfg)?,
-        wrist_sag_reference: wrist_sag(model, &reference)?,
+        settled_worst_joint,
+        loaded_max_abs_diff,
+        loaded_worst_joint,
+        wrist_sag: [loaded[0] - mid[0], loaded[1] - mid[1]],
+        wrist_sag_reference: [loaded_ref[0] - mid[0], loaded_ref[1] - mid[1]],
+        base_max_distance,
         max_joint_separation: sep_a.max(sep_b),
         finite: fin_a && fin_b,
     })
 }
 
-type Track = (Vec<Vec<Real>>, Real, bool);
+/// Control steps each random target is held for (long enough for the slowest servo to settle, see the motor test).
+const HOLD: usize = 90;
+
+fn worst(a: &[Real], b: &[Real]) -> (usize, Real) {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .enumerate()
+        .fold((0, 0.0), |m, (i, d)| if d > m.1 { (i, d) } else { m })
+}
+
+type Track = (Vec<Vec<Real>>, Vec<Vector>, Real, bool);
 
 fn track(model: &HandModel, cfg: &HandConfig, holds: usize, seed: u64) -> HandResult<Track> {
-    let mut scene = HandScene::new(model, cfg, SceneKind::TwoHandsRest)?;
+    let mut scene = HandScene::new(model, cfg, SceneKind::OneHand)?;
     let mut rng = HandScene::rng(seed);
-    let mut traj = Vec::with_capacity(holds * 30);
+    let mut traj = Vec::with_capacity(holds * HOLD);
+    let mut base = Vec::with_capacity(holds * HOLD * 2);
     let mut sep = 0.0_f32;
-    for _ in 0..holds {
+    for hold in 0..holds {
         scene.random_targets(&mut rng)?;
-        for _ in 0..30 {
+        // A base wrench that changes with every hold (ignored by fixed bases).
+        let f = Vector::new(20.0, -10.0, 5.0) * if hold % 2 == 0 { 1.0 } else { -1.0 };
+        for _ in 0..HOLD {
+            for h in &scene.hands {
+                h.set_base_wrench(&mut scene.world.bodies, f, Vector::new(0.0, 0.0, 0.5))?;
+            }
             scene.step();
             traj.push(scene.joint_positions()?);
+            for h in &scene.hands {
+                base.push(h.base_pose(&scene.world.bodies)?.translation);
+            }
             sep = sep.max(joint_separation(&scene));
         }
     }
-    Ok((traj, sep, scene.is_finite()))
+    Ok((traj, base, sep, scene.is_finite()))
 }
 
-fn wrist_sag(model: &HandModel, cfg: &HandConfig) -> HandResult<[Real; 2]> {
+/// Joint positions of both hands after 2 s with mid targets and the box resting on hand 0, and hand 0's targets.
+fn loaded_pose(model: &HandModel, cfg: &HandConfig) -> HandResult<(Vec<Real>, Vec<Real>)> {
     let mut scene = HandScene::new(model, cfg, SceneKind::TwoHandsRest)?;
     for h in &mut scene.hands {
-        h.set_actions(&[0.0; NUM_ACTUATORS], &mut scene.world.bodies, &mut scene.world.multibody_joints)?;
+        h.set_actions(
+            &[0.0; NUM_ACTUATORS],
+            &mut scene.world.bodies,
+            &mut scene.world.multibody_joints,
+        )?;
     }
     for _ in 0..120 {
         scene.step();
     }
-    let q = scene.hands[0].joint_positions(&scene.world.multibody_joints)?;
-    let t = scene.hands[0].joint_targets();
-    Ok([q[0] - t[0], q[1] - t[1]])
+    let mut t = vec![0.0; 24];
+    for (s, &x) in scene.hands[0]
+        .actuators()
+        .iter()
+        .zip(scene.hands[0].joint_targets())
+    {
+        t[s.joint] = x;
+    }
+    Ok((scene.joint_positions()?, t))
 }
 
 /// Largest distance between each joint's anchor as placed by the parent link and by the child link.
@@ -102,8 +171,13 @@ pub fn joint_separation(scene: &HandScene) -> Real {
     let mut worst = 0.0_f32;
     for mb in w.multibody_joints.multibodies() {
         for link in mb.links().skip(1) {
-            let Some(parent) = link.parent_id().and_then(|p| mb.link(p)) else { continue };
-            let (Some(rp), Some(rc)) = (w.bodies.get(parent.rigid_body_handle()), w.bodies.get(link.rigid_body_handle())) else {
+            let Some(parent) = link.parent_id().and_then(|p| mb.link(p)) else {
+                continue;
+            };
+            let (Some(rp), Some(rc)) = (
+                w.bodies.get(parent.rigid_body_handle()),
+                w.bodies.get(link.rigid_body_handle()),
+            ) else {
                 continue;
             };
             let data = &link.joint().data;

@@ -91,11 +91,19 @@ pub struct SolverConfig {
     pub num_solver_iterations: usize,
     /// rapier `num_internal_pgs_iterations` (cheap inner PGS sweeps). Default 4.
     pub num_internal_pgs_iterations: usize,
+    /// rapier `num_internal_stabilization_iterations` (the unbiased relax pass after each solve). Default 1.
+    pub num_internal_stabilization_iterations: usize,
 }
 
 impl Default for SolverConfig {
     fn default() -> Self {
-        Self { control_dt: 1.0 / 60.0, substeps: 1, num_solver_iterations: 1, num_internal_pgs_iterations: 4 }
+        Self {
+            control_dt: 1.0 / 60.0,
+            substeps: 1,
+            num_solver_iterations: 1,
+            num_internal_pgs_iterations: 4,
+            num_internal_stabilization_iterations: 1,
+        }
     }
 }
 
@@ -110,5 +118,6 @@ impl SolverConfig {
         params.dt = self.physics_dt();
         params.num_solver_iterations = self.num_solver_iterations.max(1);
         params.num_internal_pgs_iterations = self.num_internal_pgs_iterations.max(1);
+        params.num_internal_stabilization_iterations = self.num_internal_stabilization_iterations;
     }
 }

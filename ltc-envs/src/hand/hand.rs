@@ -11,8 +11,8 @@
 //! (stored x, y, z, w like IsaacGym).
 
 use rapier3d::dynamics::{
-    ImpulseJointSet, JointAxesMask, JointAxis, MotorModel, MultibodyJointHandle, MultibodyJointSet, RigidBodyActivation,
-    RigidBodyHandle, RigidBodySet, RigidBodyType,
+    ImpulseJointSet, JointAxesMask, JointAxis, MotorModel, MultibodyJointHandle, MultibodyJointSet,
+    RigidBodyActivation, RigidBodyHandle, RigidBodySet, RigidBodyType,
 };
 use rapier3d::geometry::{ColliderHandle, ColliderSet, InteractionGroups, NarrowPhase};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
@@ -62,22 +62,29 @@ pub struct FingertipState {
 }
 
 /// One hand in a rapier world. Cheap to keep; every method takes the sets it reads or writes.
+///
+/// A control step with a caller-owned world: `set_actions` (20 actions), `set_base_wrench` (free base), then
+/// `PhysicsWorld::step` `SolverConfig::substeps` times (calling [`Hand::pre_step`] before each step when there is
+/// more than one), then read `joint_positions` / `joint_velocities` / `joint_efforts` / `fingertip_states` /
+/// `fingertip_wrenches` (with the physics step length) / `base_pose`. Use [`hand_groups`](super::hand_groups) for the
+/// collision groups of hand *i* and apply [`SolverConfig::apply`](super::SolverConfig::apply) to the world's
+/// integration parameters.
 #[derive(Clone, Debug)]
 pub struct Hand {
-    root: RigidBodyHandle,
-    bodies: Vec<RigidBodyHandle>,
-    colliders: Vec<ColliderHandle>,
-    joints: Vec<MultibodyJointHandle>,
-    joint_limits: Vec<[Real; 2]>,
-    actuators: Vec<ActuatorSpec>,
-    targets: Vec<Real>,
-    distal: [RigidBodyHandle; NUM_FINGERTIPS],
-    distal_colliders: [Vec<ColliderHandle>; NUM_FINGERTIPS],
-    tip_offset: [Vector; NUM_FINGERTIPS],
-    root_in_base: Pose,
-    base: BaseMode,
-    base_damping: [Real; 2],
-    servo: ServoModel,
+    pub(super) root: RigidBodyHandle,
+    pub(super) bodies: Vec<RigidBodyHandle>,
+    pub(super) colliders: Vec<ColliderHandle>,
+    pub(super) joints: Vec<MultibodyJointHandle>,
+    pub(super) joint_limits: Vec<[Real; 2]>,
+    pub(super) actuators: Vec<ActuatorSpec>,
+    pub(super) targets: Vec<Real>,
+    pub(super) distal: [RigidBodyHandle; NUM_FINGERTIPS],
+    pub(super) distal_colliders: [Vec<ColliderHandle>; NUM_FINGERTIPS],
+    pub(super) tip_offset: [Vector; NUM_FINGERTIPS],
+    pub(super) root_in_base: Pose,
+    pub(super) base: BaseMode,
+    pub(super) base_damping: [Real; 2],
+    pub(super) servo: ServoModel,
 }
 
 impl Hand {
@@ -94,7 +101,8 @@ impl Hand {
         let mut robot = model.robot.clone();
         robot.append_transform(&base_pose);
         for (i, b) in robot.bodies.iter_mut().enumerate().skip(1) {
-            b.body.set_gravity_scale(if cfg.hand_gravity { 1.0 } else { 0.0 }, false);
+            b.body
+                .set_gravity_scale(if cfg.hand_gravity { 1.0 } else { 0.0 }, false);
             b.body.enable_ccd(cfg.ccd);
             *b.body.activation_mut() = RigidBodyActivation::cannot_sleep();
             if i == model.root_body && cfg.base == BaseMode::Fixed {
@@ -105,7 +113,12 @@ impl Hand {
                 c.set_solver_groups(groups);
             }
         }
-        let RapierSets { bodies, colliders, multibody_joints, impulse_joints } = sets;
+        let RapierSets {
+            bodies,
+            colliders,
+            multibody_joints,
+            impulse_joints,
+        } = sets;
         let handles = robot.insert_using_multibody_joints(
             bodies,
             colliders,
@@ -117,7 +130,13 @@ impl Hand {
             path: model.source.clone(),
             message: "a joint was dropped when inserting the multibody".into(),
         };
-        let body_of = |i: usize| handles.bodies.get(i).and_then(|b| b.as_ref()).map(|b| b.body);
+        let body_of = |i: usize| {
+            handles
+                .bodies
+                .get(i)
+                .and_then(|b| b.as_ref())
+                .map(|b| b.body)
+        };
         let joints = model
             .joint_index
             .iter()
@@ -128,13 +147,19 @@ impl Hand {
         let mut distal = [root; NUM_FINGERTIPS];
         let mut distal_colliders: [Vec<ColliderHandle>; NUM_FINGERTIPS] = Default::default();
         for k in 0..NUM_FINGERTIPS {
-            let b = handles.bodies.get(model.distal_body[k]).and_then(|b| b.as_ref()).ok_or_else(stale)?;
+            let b = handles
+                .bodies
+                .get(model.distal_body[k])
+                .and_then(|b| b.as_ref())
+                .ok_or_else(stale)?;
             distal[k] = b.body;
             distal_colliders[k] = b.colliders.iter().map(|c| c.handle).collect();
         }
         let all = handles.bodies.iter().flatten();
         let hand_bodies: Vec<RigidBodyHandle> = all.clone().map(|b| b.body).collect();
-        let hand_colliders: Vec<ColliderHandle> = all.flat_map(|b| b.colliders.iter().map(|c| c.handle)).collect();
+        let hand_colliders: Vec<ColliderHandle> = all
+            .flat_map(|b| b.colliders.iter().map(|c| c.handle))
+            .collect();
         let actuators: Vec<ActuatorSpec> = model
             .actuators
             .iter()
@@ -145,7 +170,10 @@ impl Hand {
                 ..a.clone()
             })
             .collect();
-        let targets = actuators.iter().map(|a| 0.0_f32.clamp(a.clamp[0], a.clamp[1])).collect();
+        let targets = actuators
+            .iter()
+            .map(|a| 0.0_f32.clamp(a.clamp[0], a.clamp[1]))
+            .collect();
         let mut hand = Self {
             root,
             bodies: hand_bodies,
@@ -181,7 +209,9 @@ impl Hand {
             }
         }
         let (mass, inertia) = self.composite_mass(bodies);
-        let (mb, _) = multibody_joints.get_mut(self.joints[0]).ok_or(HandError::Stale("multibody"))?;
+        let (mb, _) = multibody_joints
+            .get_mut(self.joints[0])
+            .ok_or(HandError::Stale("multibody"))?;
         mb.forward_kinematics(bodies, true);
         if !frictionloss {
             mb.frictions_mut().fill(0.0);
@@ -207,7 +237,11 @@ impl Hand {
             .map(|rb| {
                 let mp = &rb.mass_properties().local_mprops;
                 let i = mp.principal_inertia();
-                (mp.mass(), rb.position() * mp.local_com, (i.x + i.y + i.z) / 3.0)
+                (
+                    mp.mass(),
+                    rb.position() * mp.local_com,
+                    (i.x + i.y + i.z) / 3.0,
+                )
             })
             .collect();
         let mass: Real = parts.iter().map(|p| p.0).sum();
@@ -216,7 +250,10 @@ impl Hand {
         }
         let com = parts.iter().fold(Vector::ZERO, |a, p| a + p.1 * p.0) / mass;
         // trace(I)/3 of the composite body: Σ (trace(I_i)/3 + m_i·(2/3)|d_i|²).
-        let inertia = parts.iter().map(|p| p.2 + p.0 * (2.0 / 3.0) * (p.1 - com).length_squared()).sum();
+        let inertia = parts
+            .iter()
+            .map(|p| p.2 + p.0 * (2.0 / 3.0) * (p.1 - com).length_squared())
+            .sum();
         (mass, inertia)
     }
 
@@ -230,14 +267,21 @@ impl Hand {
         multibody_joints: &mut MultibodyJointSet,
     ) -> HandResult<()> {
         if actions.len() != NUM_ACTUATORS {
-            return Err(HandError::Input(format!("expected {NUM_ACTUATORS} actions, got {}", actions.len())));
+            return Err(HandError::Input(format!(
+                "expected {NUM_ACTUATORS} actions, got {}",
+                actions.len()
+            )));
         }
         let targets: Vec<Real> = self
             .actuators
             .iter()
             .zip(actions)
             .map(|(s, &a)| {
-                let a = if a.is_finite() { a.clamp(-1.0, 1.0) } else { 0.0 };
+                let a = if a.is_finite() {
+                    a.clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                };
                 s.lower + 0.5 * (a + 1.0) * (s.upper - s.lower)
             })
             .collect();
@@ -253,12 +297,21 @@ impl Hand {
         multibody_joints: &mut MultibodyJointSet,
     ) -> HandResult<()> {
         if targets.len() != NUM_ACTUATORS {
-            return Err(HandError::Input(format!("expected {NUM_ACTUATORS} targets, got {}", targets.len())));
+            return Err(HandError::Input(format!(
+                "expected {NUM_ACTUATORS} targets, got {}",
+                targets.len()
+            )));
         }
         for (k, s) in self.actuators.iter().enumerate() {
-            let t = if targets[k].is_finite() { targets[k].clamp(s.clamp[0], s.clamp[1]) } else { self.targets[k] };
+            let t = if targets[k].is_finite() {
+                targets[k].clamp(s.clamp[0], s.clamp[1])
+            } else {
+                self.targets[k]
+            };
             self.targets[k] = t;
-            let (mb, link_id) = multibody_joints.get_mut(self.joints[s.joint]).ok_or(HandError::Stale("joint"))?;
+            let (mb, link_id) = multibody_joints
+                .get_mut(self.joints[s.joint])
+                .ok_or(HandError::Stale("joint"))?;
             let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
             match self.servo {
                 ServoModel::Motor => {
@@ -271,7 +324,8 @@ impl Hand {
                     link.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
                     let q = link.joint.coords()[3];
                     let reach = if s.kp > 0.0 { s.force_max / s.kp } else { 0.0 };
-                    link.joint.set_spring(3, s.kp, q + (t - q).clamp(-reach, reach));
+                    link.joint
+                        .set_spring(3, s.kp, q + (t - q).clamp(-reach, reach));
                 }
             }
         }
@@ -282,19 +336,23 @@ impl Hand {
     }
 
     /// Re-applies the servo torque limit before a physics step. Needed only with [`ServoModel::Spring`] (the default):
-    /// the spring's rest point is moved to `q + clamp(target − q, ±force_max/kp)` for the current `q`. Call it before
-    /// every `PhysicsWorld::step` ([`HandScene::step`](super::HandScene::step) does); it is a no-op for
-    /// [`ServoModel::Motor`].
+    /// the spring's rest point is moved to `q + clamp(target − q, ±force_max/kp)` for the current `q`.
+    /// [`Hand::set_actions`] / [`Hand::set_joint_targets`] already do this, so with one physics step per control step
+    /// (the default) and new actions every control step nothing else is needed; otherwise call it before every
+    /// `PhysicsWorld::step` ([`HandScene::step`](super::HandScene::step) does). A no-op for [`ServoModel::Motor`].
     pub fn pre_step(&self, multibody_joints: &mut MultibodyJointSet) -> HandResult<()> {
         if self.servo != ServoModel::Spring {
             return Ok(());
         }
         for (k, s) in self.actuators.iter().enumerate() {
-            let (mb, link_id) = multibody_joints.get_mut(self.joints[s.joint]).ok_or(HandError::Stale("joint"))?;
+            let (mb, link_id) = multibody_joints
+                .get_mut(self.joints[s.joint])
+                .ok_or(HandError::Stale("joint"))?;
             let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
             let q = link.joint.coords()[3];
             let reach = if s.kp > 0.0 { s.force_max / s.kp } else { 0.0 };
-            link.joint.set_spring(3, s.kp, q + (self.targets[k] - q).clamp(-reach, reach));
+            link.joint
+                .set_spring(3, s.kp, q + (self.targets[k] - q).clamp(-reach, reach));
         }
         Ok(())
     }
@@ -314,11 +372,19 @@ impl Hand {
         &self.joint_limits
     }
 
-    /// Replaces the force (N) and torque (N·m) on the forearm, both in the world frame. rapier keeps user forces
+    /// Replaces the force (N, at the forearm's centre of mass) and torque (N·m) on the forearm, both in the world
+    /// frame. rapier keeps user forces
     /// until they are reset, so call this once every control step (with zeros to stop pushing). No effect on a
     /// fixed base.
-    pub fn set_base_wrench(&self, bodies: &mut RigidBodySet, force: Vector, torque: Vector) -> HandResult<()> {
-        let rb = bodies.get_mut(self.root).ok_or(HandError::Stale("root body"))?;
+    pub fn set_base_wrench(
+        &self,
+        bodies: &mut RigidBodySet,
+        force: Vector,
+        torque: Vector,
+    ) -> HandResult<()> {
+        let rb = bodies
+            .get_mut(self.root)
+            .ok_or(HandError::Stale("root body"))?;
         rb.reset_forces(false);
         rb.reset_torques(false);
         if force.is_finite() && torque.is_finite() {
@@ -329,17 +395,27 @@ impl Hand {
     }
 
     /// Joint positions (rad, 24, hand joint order).
-    pub fn joint_positions(&self, multibody_joints: &MultibodyJointSet) -> HandResult<[Real; NUM_JOINTS]> {
+    pub fn joint_positions(
+        &self,
+        multibody_joints: &MultibodyJointSet,
+    ) -> HandResult<[Real; NUM_JOINTS]> {
         let mut q = [0.0; NUM_JOINTS];
         for (i, &h) in self.joints.iter().enumerate() {
             let (mb, link_id) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
-            q[i] = mb.link(link_id).ok_or(HandError::Stale("link"))?.joint().coords()[3];
+            q[i] = mb
+                .link(link_id)
+                .ok_or(HandError::Stale("link"))?
+                .joint()
+                .coords()[3];
         }
         Ok(q)
     }
 
     /// Joint velocities (rad/s, 24).
-    pub fn joint_velocities(&self, multibody_joints: &MultibodyJointSet) -> HandResult<[Real; NUM_JOINTS]> {
+    pub fn joint_velocities(
+        &self,
+        multibody_joints: &MultibodyJointSet,
+    ) -> HandResult<[Real; NUM_JOINTS]> {
         let mut v = [0.0; NUM_JOINTS];
         for (i, &h) in self.joints.iter().enumerate() {
             let (mb, link_id) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
@@ -351,7 +427,10 @@ impl Hand {
 
     /// Motor efforts (N·m, 24): `clamp(kp·(target − q) − kv·q̇, ±force_max)` for the 20 actuated joints, evaluated
     /// on the current state; 0 for the four tendon-coupled distal joints (they carry no motor).
-    pub fn joint_efforts(&self, multibody_joints: &MultibodyJointSet) -> HandResult<[Real; NUM_JOINTS]> {
+    pub fn joint_efforts(
+        &self,
+        multibody_joints: &MultibodyJointSet,
+    ) -> HandResult<[Real; NUM_JOINTS]> {
         let q = self.joint_positions(multibody_joints)?;
         let v = self.joint_velocities(multibody_joints)?;
         let mut e = [0.0; NUM_JOINTS];
@@ -363,13 +442,25 @@ impl Hand {
     }
 
     /// States of the five distal links (ff, mf, rf, lf, th).
-    pub fn fingertip_states(&self, bodies: &RigidBodySet) -> HandResult<[FingertipState; NUM_FINGERTIPS]> {
-        let mut out = [FingertipState { pos: Vector::ZERO, quat: Rotation::IDENTITY, linvel: Vector::ZERO, angvel: Vector::ZERO };
-            NUM_FINGERTIPS];
+    pub fn fingertip_states(
+        &self,
+        bodies: &RigidBodySet,
+    ) -> HandResult<[FingertipState; NUM_FINGERTIPS]> {
+        let mut out = [FingertipState {
+            pos: Vector::ZERO,
+            quat: Rotation::IDENTITY,
+            linvel: Vector::ZERO,
+            angvel: Vector::ZERO,
+        }; NUM_FINGERTIPS];
         for (k, &h) in self.distal.iter().enumerate() {
             let rb = bodies.get(h).ok_or(HandError::Stale("distal body"))?;
             let pos = rb.translation();
-            out[k] = FingertipState { pos, quat: *rb.rotation(), linvel: rb.velocity_at_point(pos), angvel: rb.angvel() };
+            out[k] = FingertipState {
+                pos,
+                quat: *rb.rotation(),
+                linvel: rb.velocity_at_point(pos),
+                angvel: rb.angvel(),
+            };
         }
         Ok(out)
     }
@@ -378,7 +469,11 @@ impl Hand {
     pub fn fingertip_sites(&self, bodies: &RigidBodySet) -> HandResult<[Vector; NUM_FINGERTIPS]> {
         let mut out = [Vector::ZERO; NUM_FINGERTIPS];
         for (k, &h) in self.distal.iter().enumerate() {
-            out[k] = bodies.get(h).ok_or(HandError::Stale("distal body"))?.position() * self.tip_offset[k];
+            out[k] = bodies
+                .get(h)
+                .ok_or(HandError::Stale("distal body"))?
+                .position()
+                * self.tip_offset[k];
         }
         Ok(out)
     }
@@ -393,11 +488,23 @@ impl Hand {
         dt: Real,
     ) -> HandResult<[[Real; 6]; NUM_FINGERTIPS]> {
         let mut out = [[0.0; 6]; NUM_FINGERTIPS];
-        for k in 0..NUM_FINGERTIPS {
-            let pose = *bodies.get(self.distal[k]).ok_or(HandError::Stale("distal body"))?.position();
-            let w = contact_wrench(narrow_phase, colliders, &self.distal_colliders[k], pose.translation, dt);
-            let (f, t) = (pose.rotation.inverse() * w.force, pose.rotation.inverse() * w.torque);
-            out[k] = [f.x, f.y, f.z, t.x, t.y, t.z];
+        for (k, o) in out.iter_mut().enumerate() {
+            let pose = *bodies
+                .get(self.distal[k])
+                .ok_or(HandError::Stale("distal body"))?
+                .position();
+            let w = contact_wrench(
+                narrow_phase,
+                colliders,
+                &self.distal_colliders[k],
+                pose.translation,
+                dt,
+            );
+            let (f, t) = (
+                pose.rotation.inverse() * w.force,
+                pose.rotation.inverse() * w.torque,
+            );
+            *o = [f.x, f.y, f.z, t.x, t.y, t.z];
         }
         Ok(out)
     }
@@ -412,12 +519,22 @@ impl Hand {
         dt: Real,
     ) -> HandResult<Wrench> {
         let about = self.base_pose(bodies)?.translation;
-        Ok(contact_wrench(narrow_phase, colliders, &self.colliders, about, dt))
+        Ok(contact_wrench(
+            narrow_phase,
+            colliders,
+            &self.colliders,
+            about,
+            dt,
+        ))
     }
 
     /// The base (actor) pose: forearm pose · `M⁻¹` (module doc).
     pub fn base_pose(&self, bodies: &RigidBodySet) -> HandResult<Pose> {
-        Ok(*bodies.get(self.root).ok_or(HandError::Stale("root body"))?.position() * self.root_in_base.inverse())
+        Ok(*bodies
+            .get(self.root)
+            .ok_or(HandError::Stale("root body"))?
+            .position()
+            * self.root_in_base.inverse())
     }
 
     /// Linear and angular velocity of the forearm (world; linear velocity of the base origin).
@@ -445,78 +562,5 @@ impl Hand {
     /// The five distal link bodies (ff, mf, rf, lf, th).
     pub fn fingertip_bodies(&self) -> &[RigidBodyHandle; NUM_FINGERTIPS] {
         &self.distal
-    }
-
-    /// Puts the hand at joint configuration `q` (24 rad, clamped to the joint ranges; a tendon-coupled distal joint is
-    /// set to its coupling `coeff · q(J1)`) and base pose `base_pose`, with zero velocities, zero base wrench, and
-    /// motor targets equal to `q`. Nothing is removed from or added to the world.
-    pub fn reset(
-        &mut self,
-        q: &[Real],
-        base_pose: Pose,
-        bodies: &mut RigidBodySet,
-        multibody_joints: &mut MultibodyJointSet,
-    ) -> HandResult<()> {
-        self.place(q, base_pose, true, bodies, multibody_joints)?;
-        let q = self.joint_positions(multibody_joints)?;
-        let targets: Vec<Real> = self.actuators.iter().map(|s| q[s.joint]).collect();
-        self.set_joint_targets(&targets, bodies, multibody_joints)
-    }
-
-    /// Writes joint coordinates (clamped to the ranges; couplings applied when `couple`) and the base pose, zeroes
-    /// velocities and the base wrench, and runs forward kinematics. Motor targets are left alone.
-    pub(crate) fn place(
-        &self,
-        q: &[Real],
-        base_pose: Pose,
-        couple: bool,
-        bodies: &mut RigidBodySet,
-        multibody_joints: &mut MultibodyJointSet,
-    ) -> HandResult<()> {
-        if q.len() != NUM_JOINTS || q.iter().any(|x| !x.is_finite()) {
-            return Err(HandError::Input(format!("expected {NUM_JOINTS} finite joint positions, got {}", q.len())));
-        }
-        let mut q: Vec<Real> = q.iter().zip(&self.joint_limits).map(|(&x, l)| x.clamp(l[0], l[1])).collect();
-        if couple {
-            self.apply_couplings(&mut q, multibody_joints)?;
-        }
-        for (i, &h) in self.joints.iter().enumerate() {
-            let (mb, link_id) = multibody_joints.get_mut(h).ok_or(HandError::Stale("joint"))?;
-            let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
-            let now = link.joint.coords()[3];
-            link.joint.apply_displacement(&[q[i] - now]);
-        }
-        let root = bodies.get_mut(self.root).ok_or(HandError::Stale("root body"))?;
-        root.set_position(base_pose * self.root_in_base, true);
-        root.reset_forces(false);
-        root.reset_torques(false);
-        let (mb, _) = multibody_joints.get_mut(self.joints[0]).ok_or(HandError::Stale("multibody"))?;
-        mb.generalized_velocity_mut().fill(0.0);
-        mb.forward_kinematics(bodies, true);
-        mb.update_rigid_bodies(bodies, true);
-        for &b in &self.bodies {
-            if let Some(rb) = bodies.get_mut(b) {
-                rb.set_linvel(Vector::ZERO, false);
-                rb.set_angvel(Vector::ZERO, true);
-            }
-        }
-        Ok(())
-    }
-
-    /// Overwrites coupled joints in `q` with `coeff · q1 + offset` from the multibody's DoF couplings.
-    fn apply_couplings(&self, q: &mut [Real], multibody_joints: &MultibodyJointSet) -> HandResult<()> {
-        let (mb, _) = multibody_joints.get(self.joints[0]).ok_or(HandError::Stale("multibody"))?;
-        let link_ids: Vec<usize> =
-            self.joints.iter().map(|&h| multibody_joints.get(h).map(|(_, l)| l).unwrap_or(usize::MAX)).collect();
-        for c in mb.couplings() {
-            let (Some(i1), Some(i2)) =
-                (link_ids.iter().position(|&l| l == c.link1), link_ids.iter().position(|&l| l == c.link2))
-            else {
-                continue;
-            };
-            let [lo, hi] = self.joint_limits[i2];
-            q[i2] = (c.coeff * q[i1] + c.offset).clamp(lo, hi);
-        }
-        Ok(())
     }
 }

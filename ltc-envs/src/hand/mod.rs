@@ -15,6 +15,7 @@ mod fk;
 #[allow(clippy::module_inception)]
 mod hand;
 mod model;
+mod reset;
 mod scene;
 mod sensing;
 
@@ -24,8 +25,8 @@ pub use error::{HandError, HandResult};
 pub use fk::fingertip_sites_forearm;
 pub use hand::{FingertipState, Hand, RapierSets};
 pub use model::{
-    ActuatorSpec, EMBEDDED_HAND_XML, FINGERTIP_BODIES, FINGERTIP_SITES, HandModel, NUM_ACTUATORS, NUM_FINGERTIPS,
-    NUM_JOINTS,
+    ActuatorSpec, EMBEDDED_HAND_XML, FINGERTIP_BODIES, FINGERTIP_SITES, HandModel, NUM_ACTUATORS,
+    NUM_FINGERTIPS, NUM_JOINTS,
 };
-pub use scene::{HandScene, SceneKind};
+pub use scene::{HandScene, SceneKind, hand_groups};
 pub use sensing::{Wrench, contact_wrench};

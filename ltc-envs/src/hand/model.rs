@@ -22,9 +22,11 @@ pub const NUM_ACTUATORS: usize = 20;
 /// Number of fingertips (ff, mf, rf, lf, th).
 pub const NUM_FINGERTIPS: usize = 5;
 /// Body-name suffixes of the five distal links, in observation order.
-pub const FINGERTIP_BODIES: [&str; NUM_FINGERTIPS] = ["ffdistal", "mfdistal", "rfdistal", "lfdistal", "thdistal"];
+pub const FINGERTIP_BODIES: [&str; NUM_FINGERTIPS] =
+    ["ffdistal", "mfdistal", "rfdistal", "lfdistal", "thdistal"];
 /// Site-name suffixes of the five fingertip sites, in observation order.
-pub const FINGERTIP_SITES: [&str; NUM_FINGERTIPS] = ["S_fftip", "S_mftip", "S_rftip", "S_lftip", "S_thtip"];
+pub const FINGERTIP_SITES: [&str; NUM_FINGERTIPS] =
+    ["S_fftip", "S_mftip", "S_rftip", "S_lftip", "S_thtip"];
 /// Fingertip site offsets along the distal link's z axis used when a file has no tip sites (m).
 const DEFAULT_TIP_OFFSETS: [Real; NUM_FINGERTIPS] = [0.026, 0.026, 0.026, 0.026, 0.0275];
 const EMBEDDED_NAME: &str = "<embedded shadow_hand.xml>";
@@ -82,8 +84,10 @@ impl HandModel {
         match path {
             None => Self::embedded(),
             Some(p) => {
-                let xml = std::fs::read_to_string(p)
-                    .map_err(|source| HandError::Read { path: p.to_path_buf(), source })?;
+                let xml = std::fs::read_to_string(p).map_err(|source| HandError::Read {
+                    path: p.to_path_buf(),
+                    source,
+                })?;
                 let base = p.parent().unwrap_or(Path::new("."));
                 Self::from_xml(&xml, p, base)
             }
@@ -93,10 +97,19 @@ impl HandModel {
     /// Loads a hand from MJCF text; `source` names it in errors, `base_dir` resolves relative asset paths.
     pub fn from_xml(xml: &str, source: &Path, base_dir: &Path) -> HandResult<Self> {
         let (mut robot, model) = MjcfRobot::from_str(xml, MjcfLoaderOptions::default(), base_dir)
-            .map_err(|e| HandError::Load { path: source.to_path_buf(), message: format!("{e:#}") })?;
-        let structure = |message: String| HandError::Structure { path: source.to_path_buf(), message };
+            .map_err(|e| HandError::Load {
+            path: source.to_path_buf(),
+            message: format!("{e:#}"),
+        })?;
+        let structure = |message: String| HandError::Structure {
+            path: source.to_path_buf(),
+            message,
+        };
         let hinge: Vec<usize> = (0..robot.joints.len())
-            .filter(|&i| robot.joints[i].name.is_some() && robot.joints[i].joint.limits(JointAxis::AngX).is_some())
+            .filter(|&i| {
+                robot.joints[i].name.is_some()
+                    && robot.joints[i].joint.limits(JointAxis::AngX).is_some()
+            })
             .collect();
         // A nested <include> loads empty without an error in rapier3d-mjcf 0.36: check the count.
         if hinge.len() != NUM_JOINTS {
@@ -105,10 +118,19 @@ impl HandModel {
                 hinge.len()
             )));
         }
-        let joint_names: Vec<String> = hinge.iter().map(|&i| robot.joints[i].name.clone().unwrap_or_default()).collect();
+        let joint_names: Vec<String> = hinge
+            .iter()
+            .map(|&i| robot.joints[i].name.clone().unwrap_or_default())
+            .collect();
         let joint_limits: Vec<[Real; 2]> = hinge
             .iter()
-            .map(|&i| robot.joints[i].joint.limits(JointAxis::AngX).map(|l| [l.min, l.max]).unwrap_or([0.0; 2]))
+            .map(|&i| {
+                robot.joints[i]
+                    .joint
+                    .limits(JointAxis::AngX)
+                    .map(|l| [l.min, l.max])
+                    .unwrap_or([0.0; 2])
+            })
             .collect();
         let feasible = coupled_ranges(&mut robot, &hinge, &joint_limits);
         let actuators = actuator_specs(&robot, &hinge, &feasible).map_err(structure)?;
@@ -165,14 +187,21 @@ impl HandModel {
     /// Maps 20 actions in [−1, 1] to joint targets: `lower + (a + 1)/2 · (upper − lower)`, clamped to the range.
     pub fn action_to_targets(&self, actions: &[Real]) -> HandResult<Vec<Real>> {
         if actions.len() != NUM_ACTUATORS {
-            return Err(HandError::Input(format!("expected {NUM_ACTUATORS} actions, got {}", actions.len())));
+            return Err(HandError::Input(format!(
+                "expected {NUM_ACTUATORS} actions, got {}",
+                actions.len()
+            )));
         }
         Ok(self
             .actuators
             .iter()
             .zip(actions)
             .map(|(s, &a)| {
-                let a = if a.is_finite() { a.clamp(-1.0, 1.0) } else { 0.0 };
+                let a = if a.is_finite() {
+                    a.clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                };
                 (s.lower + 0.5 * (a + 1.0) * (s.upper - s.lower)).clamp(s.clamp[0], s.clamp[1])
             })
             .collect())
@@ -183,9 +212,15 @@ impl HandModel {
 /// ranges; the rapier limits of the independent joints are narrowed to it.
 fn coupled_ranges(robot: &mut MjcfRobot, hinge: &[usize], limits: &[[Real; 2]]) -> Vec<[Real; 2]> {
     let mut out = limits.to_vec();
-    for c in robot.joint_couplings.iter().filter(|c| c.active && c.coeff != 0.0) {
-        let (Some(i1), Some(i2)) = (hinge.iter().position(|&h| h == c.joint1), hinge.iter().position(|&h| h == c.joint2))
-        else {
+    for c in robot
+        .joint_couplings
+        .iter()
+        .filter(|c| c.active && c.coeff != 0.0)
+    {
+        let (Some(i1), Some(i2)) = (
+            hinge.iter().position(|&h| h == c.joint1),
+            hinge.iter().position(|&h| h == c.joint2),
+        ) else {
             continue;
         };
         let [lo2, hi2] = limits[i2];
@@ -200,7 +235,11 @@ fn coupled_ranges(robot: &mut MjcfRobot, hinge: &[usize], limits: &[[Real; 2]]) 
     out
 }
 
-fn actuator_specs(robot: &MjcfRobot, hinge: &[usize], feasible: &[[Real; 2]]) -> Result<Vec<ActuatorSpec>, String> {
+fn actuator_specs(
+    robot: &MjcfRobot,
+    hinge: &[usize],
+    feasible: &[[Real; 2]],
+) -> Result<Vec<ActuatorSpec>, String> {
     let mut out = Vec::with_capacity(NUM_ACTUATORS);
     for binding in &robot.actuators {
         let a = &binding.actuator;
@@ -213,41 +252,68 @@ fn actuator_specs(robot: &MjcfRobot, hinge: &[usize], feasible: &[[Real; 2]]) ->
             .and_then(|ji| hinge.iter().position(|&h| h == ji))
             .ok_or_else(|| format!("actuator {name:?} does not drive one of the hinge joints"))?;
         let [jl, ju] = feasible[joint];
-        let [lower, upper] = a.ctrl_range.map(|r| [r[0] as Real, r[1] as Real]).unwrap_or([jl, ju]);
+        let [lower, upper] = a
+            .ctrl_range
+            .map(|r| [r[0] as Real, r[1] as Real])
+            .unwrap_or([jl, ju]);
         out.push(ActuatorSpec {
             name,
             joint,
             kp: a.kp.unwrap_or(1.0) as Real,
             kv: a.kv.unwrap_or(0.0) as Real,
-            force_max: a.force_range.map(|r| r[1].abs().max(r[0].abs()) as Real).unwrap_or(Real::INFINITY),
+            force_max: a
+                .force_range
+                .map(|r| r[1].abs().max(r[0].abs()) as Real)
+                .unwrap_or(Real::INFINITY),
             lower,
             upper,
             clamp: [lower.max(jl), upper.min(ju).max(lower.max(jl))],
         });
     }
     if out.len() != NUM_ACTUATORS {
-        return Err(format!("expected {NUM_ACTUATORS} position actuators, found {}", out.len()));
+        return Err(format!(
+            "expected {NUM_ACTUATORS} position actuators, found {}",
+            out.len()
+        ));
     }
     Ok(out)
 }
 
 fn name_ends_with(name: &Option<String>, suffix: &str) -> bool {
-    name.as_deref().is_some_and(|n| n == suffix || n.ends_with(&format!(":{suffix}")))
+    name.as_deref()
+        .is_some_and(|n| n == suffix || n.ends_with(&format!(":{suffix}")))
 }
 
 /// Finds the five distal links and their tip sites (read from the parsed `mjcf-rs` model).
-fn fingertips(robot: &MjcfRobot, model: &rapier3d_mjcf::mjcf_rs::Model) -> Result<([usize; NUM_FINGERTIPS], [Vector; NUM_FINGERTIPS]), String> {
+fn fingertips(
+    robot: &MjcfRobot,
+    model: &rapier3d_mjcf::mjcf_rs::Model,
+) -> Result<([usize; NUM_FINGERTIPS], [Vector; NUM_FINGERTIPS]), String> {
     let mut bodies = [0usize; NUM_FINGERTIPS];
     let mut tips = [Vector::ZERO; NUM_FINGERTIPS];
     for k in 0..NUM_FINGERTIPS {
         let b = (1..robot.bodies.len())
-            .find(|&b| !robot.bodies[b].is_intermediate && name_ends_with(&robot.bodies[b].name, FINGERTIP_BODIES[k]))
+            .find(|&b| {
+                !robot.bodies[b].is_intermediate
+                    && name_ends_with(&robot.bodies[b].name, FINGERTIP_BODIES[k])
+            })
             .ok_or_else(|| format!("no body named *{}", FINGERTIP_BODIES[k]))?;
         bodies[k] = b;
         let site = (|| {
-            model.bodies.get(robot.bodies[b].mjcf_body_id)?.body.sites.iter().find(|s| name_ends_with(&s.name, FINGERTIP_SITES[k])).map(
-                |s| Vector::new(s.pose.translation.x as Real, s.pose.translation.y as Real, s.pose.translation.z as Real),
-            )
+            model
+                .bodies
+                .get(robot.bodies[b].mjcf_body_id)?
+                .body
+                .sites
+                .iter()
+                .find(|s| name_ends_with(&s.name, FINGERTIP_SITES[k]))
+                .map(|s| {
+                    Vector::new(
+                        s.pose.translation.x as Real,
+                        s.pose.translation.y as Real,
+                        s.pose.translation.z as Real,
+                    )
+                })
         })();
         tips[k] = site.unwrap_or(Vector::new(0.0, 0.0, DEFAULT_TIP_OFFSETS[k]));
     }

@@ -51,16 +51,35 @@ impl HandScene {
             SceneKind::OneHand => vec![Pose::from_translation(Vector::new(0.0, 0.0, 0.5))],
             _ => vec![
                 Pose::from_translation(Vector::new(0.0, 0.625, 0.15)),
-                Pose::from_parts(Vector::new(0.0, -0.625, 0.15), Rotation::from_rotation_z(std::f32::consts::PI)),
+                Pose::from_parts(
+                    Vector::new(0.0, -0.625, 0.15),
+                    Rotation::from_rotation_z(std::f32::consts::PI),
+                ),
             ],
         };
         let mut hands = Vec::with_capacity(bases.len());
         for (i, base) in bases.into_iter().enumerate() {
-            hands.push(Hand::insert(model, cfg, base, hand_groups(i), RapierSets::of(&mut world))?);
+            hands.push(Hand::insert(
+                model,
+                cfg,
+                base,
+                hand_groups(i),
+                RapierSets::of(&mut world),
+            )?);
         }
-        let mut scene = Self { world, hands, object: None, object_start: Pose::IDENTITY, solver: cfg.solver.clone() };
+        let mut scene = Self {
+            world,
+            hands,
+            object: None,
+            object_start: Pose::IDENTITY,
+            solver: cfg.solver.clone(),
+        };
         if kind != SceneKind::OneHand {
-            let start = if kind == SceneKind::TwoHandsRest { Vector::new(0.0, 0.245, 0.2) } else { Vector::new(0.0, 0.0, 0.45) };
+            let start = if kind == SceneKind::TwoHandsRest {
+                Vector::new(0.0, 0.245, 0.2)
+            } else {
+                Vector::new(0.0, 0.0, 0.45)
+            };
             scene.add_ground_and_box(Pose::from_translation(start));
         }
         Ok(scene)
@@ -68,10 +87,16 @@ impl HandScene {
 
     fn add_ground_and_box(&mut self, start: Pose) {
         let ground = RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05));
-        self.world.insert(ground, ColliderBuilder::cuboid(2.0, 2.0, 0.05));
+        self.world
+            .insert(ground, ColliderBuilder::cuboid(2.0, 2.0, 0.05));
         let h = BOX_EDGE / 2.0;
-        let body = RigidBodyBuilder::dynamic().pose(start).linear_damping(0.0).angular_damping(0.0);
-        let collider = ColliderBuilder::cuboid(h, h, h).mass(BOX_MASS).friction(1.0);
+        let body = RigidBodyBuilder::dynamic()
+            .pose(start)
+            .linear_damping(0.0)
+            .angular_damping(0.0);
+        let collider = ColliderBuilder::cuboid(h, h, h)
+            .mass(BOX_MASS)
+            .friction(1.0);
         let (handle, _) = self.world.insert(body, collider);
         self.object = Some(handle);
         self.object_start = start;
@@ -110,7 +135,9 @@ impl HandScene {
     /// Gives every hand uniformly random joint targets (actions in [−1, 1]) drawn from `rng`.
     pub fn random_targets(&mut self, rng: &mut ChaCha8Rng) -> HandResult<()> {
         for hand in &mut self.hands {
-            let a: Vec<Real> = (0..NUM_ACTUATORS).map(|_| rng.random_range(-1.0..=1.0)).collect();
+            let a: Vec<Real> = (0..NUM_ACTUATORS)
+                .map(|_| rng.random_range(-1.0..=1.0))
+                .collect();
             hand.set_actions(&a, &mut self.world.bodies, &mut self.world.multibody_joints)?;
         }
         Ok(())
@@ -148,8 +175,14 @@ impl HandScene {
 
     /// Whether every hand joint coordinate and the box pose are finite.
     pub fn is_finite(&self) -> bool {
-        let joints_ok = self.joint_positions().map(|q| q.iter().all(|x| x.is_finite())).unwrap_or(false);
-        let box_ok = self.object.and_then(|h| self.world.bodies.get(h)).is_none_or(|rb| rb.position().is_finite());
+        let joints_ok = self
+            .joint_positions()
+            .map(|q| q.iter().all(|x| x.is_finite()))
+            .unwrap_or(false);
+        let box_ok = self
+            .object
+            .and_then(|h| self.world.bodies.get(h))
+            .is_none_or(|rb| rb.position().is_finite());
         joints_ok && box_ok
     }
 }

@@ -13,7 +13,10 @@ use rapier3d::parry::shape::ConvexPolyhedron;
 use super::config::{ObjectSource, ObjectsConfig, SplitSelection};
 use super::embedded::embedded_pieces;
 use super::error::{ObjectError, ObjectResult};
-use super::features::{GeometricDescriptor, ShapeClass, ShapeEncoder, ShapeFeatures, fit_shape_features, sample_surface};
+use super::features::{
+    GeometricDescriptor, ShapeClass, ShapeEncoder, ShapeFeatures, fit_shape_features,
+    sample_surface,
+};
 use super::geometry::{bounds, hulls, recentre, shape_from_hulls, surface_of_hulls};
 use super::mesh::load_model_pieces;
 use super::randomization::ObjectParams;
@@ -57,7 +60,11 @@ impl CatalogObject {
     pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
         self.hull_points
             .iter()
-            .filter_map(|p| ConvexPolyhedron::from_convex_hull(&p.iter().map(|v| *v * scale).collect::<Vec<_>>()))
+            .filter_map(|p| {
+                ConvexPolyhedron::from_convex_hull(
+                    &p.iter().map(|v| *v * scale).collect::<Vec<_>>(),
+                )
+            })
             .map(SharedShape::new)
             .collect()
     }
@@ -71,7 +78,11 @@ impl CatalogObject {
         let scaled: Vec<ConvexPolyhedron> = self
             .hull_points
             .iter()
-            .filter_map(|p| ConvexPolyhedron::from_convex_hull(&p.iter().map(|v| *v * scale).collect::<Vec<_>>()))
+            .filter_map(|p| {
+                ConvexPolyhedron::from_convex_hull(
+                    &p.iter().map(|v| *v * scale).collect::<Vec<_>>(),
+                )
+            })
             .collect();
         shape_from_hulls(&scaled)
     }
@@ -96,7 +107,11 @@ impl CatalogObject {
             .enumerate()
             .map(|(i, shape)| {
                 let b = ColliderBuilder::new(shape).friction(params.friction);
-                if i == 0 { b.mass_properties(mp) } else { b.density(0.0) }
+                if i == 0 {
+                    b.mass_properties(mp)
+                } else {
+                    b.density(0.0)
+                }
             })
             .collect()
     }
@@ -110,9 +125,15 @@ pub struct ObjectCatalog {
     selected: Vec<usize>,
 }
 
-fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<(Vec<Vec<Vector>>, String, Option<PathBuf>)> {
+fn build_pieces(
+    cfg: &ObjectsConfig,
+    name: &str,
+) -> ObjectResult<(Vec<Vec<Vector>>, String, Option<PathBuf>)> {
     let spec = find_spec(name).ok_or_else(|| {
-        ltc_core::ConfigError::new("objects", format!("unknown object `{name}`; allowed: {}", known_names()))
+        ltc_core::ConfigError::new(
+            "objects",
+            format!("unknown object `{name}`; allowed: {}", known_names()),
+        )
     })?;
     match cfg.source {
         ObjectSource::Embedded => Ok((embedded_pieces(spec), spec.model.to_string(), None)),
@@ -126,14 +147,18 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<(Vec<Vec<Vector
 
 impl ObjectCatalog {
     /// Validates `cfg`, builds (embedded) or loads (dir) every object of `cfg.train` and `cfg.test`, samples
-    /// `cfg.feature_points` surface points per object (seed `cfg.feature_seed`) and fits the shape features with
-    /// the [`GeometricDescriptor`].
+    /// `cfg.feature_points` surface points per object (stream `object-surface/<name>` of `cfg.feature_seed`) and
+    /// fits the shape features with the [`GeometricDescriptor`] (PCA on `cfg.train`, so an object's feature depends
+    /// on the training list).
     pub fn load(cfg: &ObjectsConfig) -> ObjectResult<ObjectCatalog> {
         Self::load_with_encoder(cfg, &GeometricDescriptor::default())
     }
 
     /// [`ObjectCatalog::load`] with another shape encoder.
-    pub fn load_with_encoder(cfg: &ObjectsConfig, encoder: &dyn ShapeEncoder) -> ObjectResult<ObjectCatalog> {
+    pub fn load_with_encoder(
+        cfg: &ObjectsConfig,
+        encoder: &dyn ShapeEncoder,
+    ) -> ObjectResult<ObjectCatalog> {
         cfg.validate()?;
         let names: Vec<(String, Split)> = cfg
             .train
@@ -142,15 +167,22 @@ impl ObjectCatalog {
             .chain(cfg.test.iter().map(|n| (n.clone(), Split::Test)))
             .collect();
         let mut objects = Vec::with_capacity(names.len());
-        for (i, (name, split)) in names.iter().enumerate() {
+        for (name, split) in &names {
             let (pieces, model, path) = build_pieces(cfg, name)?;
             let hs = hulls(name, &pieces)?;
             let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
             let (lo, hi) = bounds(&hull_points);
-            let mut rng = ChaCha8Rng::seed_from_u64(ltc_core::derive_seed(cfg.feature_seed, "object-surface", i as u64));
-            let surface_points = sample_surface(&surface_of_hulls(&hs), &hs, cfg.feature_points, &mut rng);
+            // Seeded per object name, so reordering the lists does not change an object's samples.
+            let seed =
+                ltc_core::derive_seed(cfg.feature_seed, &format!("object-surface/{name}"), 0);
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let surface_points =
+                sample_surface(&surface_of_hulls(&hs), &hs, cfg.feature_points, &mut rng);
             if surface_points.len() < cfg.feature_points / 2 {
-                return Err(ObjectError::Features(format!("object `{name}`: only {} surface points", surface_points.len())));
+                return Err(ObjectError::Features(format!(
+                    "object `{name}`: only {} surface points",
+                    surface_points.len()
+                )));
             }
             objects.push(CatalogObject {
                 name: name.clone(),
@@ -169,15 +201,29 @@ impl ObjectCatalog {
         }
         let points: Vec<Vec<[f32; 3]>> = objects.iter().map(|o| o.surface_points.clone()).collect();
         let is_train: Vec<bool> = objects.iter().map(|o| o.split == Split::Train).collect();
-        let features = fit_shape_features(&points, &is_train, encoder).map_err(ObjectError::Features)?;
-        for (o, (f, c)) in objects.iter_mut().zip(features.features.iter().zip(&features.classes)) {
+        let features =
+            fit_shape_features(&points, &is_train, encoder).map_err(ObjectError::Features)?;
+        for (o, (f, c)) in objects
+            .iter_mut()
+            .zip(features.features.iter().zip(&features.classes))
+        {
             o.feature = *f;
             o.class = *c;
         }
         let selected_names = cfg.selected_names();
-        let selected = (0..objects.len()).filter(|&i| selected_names.contains(&objects[i].name)).collect();
-        tracing::info!(source = cfg.source.as_str(), objects = objects.len(), "object catalog loaded");
-        Ok(ObjectCatalog { objects, features, selected })
+        let selected = (0..objects.len())
+            .filter(|&i| selected_names.contains(&objects[i].name))
+            .collect();
+        tracing::info!(
+            source = cfg.source.as_str(),
+            objects = objects.len(),
+            "object catalog loaded"
+        );
+        Ok(ObjectCatalog {
+            objects,
+            features,
+            selected,
+        })
     }
 
     /// All objects: the training list first, then the test list, in config order.
@@ -207,7 +253,9 @@ impl ObjectCatalog {
 
     /// Indices of the objects of `split`.
     pub fn split_indices(&self, split: SplitSelection) -> Vec<usize> {
-        (0..self.objects.len()).filter(|&i| split.contains(self.objects[i].split)).collect()
+        (0..self.objects.len())
+            .filter(|&i| split.contains(self.objects[i].split))
+            .collect()
     }
 
     /// META assignment of `num_envs` envs to the objects of `split`: contiguous, balanced blocks in object order
@@ -230,7 +278,11 @@ pub fn assign_blocks(items: &[usize], num_envs: usize) -> Vec<usize> {
         return Vec::new();
     }
     if num_envs < n {
-        tracing::warn!(num_envs, objects = n, "fewer envs than objects: some objects get no env");
+        tracing::warn!(
+            num_envs,
+            objects = n,
+            "fewer envs than objects: some objects get no env"
+        );
     }
     (0..num_envs).map(|e| items[e * n / num_envs]).collect()
 }

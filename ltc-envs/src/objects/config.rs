@@ -199,10 +199,16 @@ impl Default for ObjectsConfig {
 fn check_names(key: &str, names: &[String], seen: &mut HashSet<String>) -> Result<(), ConfigError> {
     for n in names {
         if find_spec(n).is_none() {
-            return Err(ConfigError::new(key, format!("unknown object `{n}`; allowed: {}", known_names())));
+            return Err(ConfigError::new(
+                key,
+                format!("unknown object `{n}`; allowed: {}", known_names()),
+            ));
         }
         if !seen.insert(n.clone()) {
-            return Err(ConfigError::new(key, format!("object `{n}` is listed twice (in `objects.train`/`objects.test`)")));
+            return Err(ConfigError::new(
+                key,
+                format!("object `{n}` is listed twice (in `objects.train`/`objects.test`)"),
+            ));
         }
     }
     Ok(())
@@ -213,7 +219,13 @@ fn check_interval(key: &str, r: [f32; 2], lo: f32, hi: f32) -> Result<(), Config
     if ok {
         Ok(())
     } else {
-        Err(ConfigError::new(key, format!("is [{}, {}]; allowed: [lo, hi] with {lo} <= lo <= hi <= {hi}", r[0], r[1])))
+        Err(ConfigError::new(
+            key,
+            format!(
+                "is [{}, {}]; allowed: [lo, hi] with {lo} <= lo <= hi <= {hi}",
+                r[0], r[1]
+            ),
+        ))
     }
 }
 
@@ -221,23 +233,73 @@ impl RandomizationConfig {
     /// Checks that every range is ordered and physically sensible.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_interval("objects.randomization.mass", self.mass, 1e-4, 10.0)?;
-        check_interval("objects.randomization.principal_inertia", self.principal_inertia, 1e-9, 1.0)?;
-        check_range("objects.randomization.base_friction", self.base_friction, 0.0, 10.0)?;
-        check_interval("objects.randomization.friction_scale", self.friction_scale, 0.0, 10.0)?;
+        check_interval(
+            "objects.randomization.principal_inertia",
+            self.principal_inertia,
+            1e-9,
+            1.0,
+        )?;
+        check_range(
+            "objects.randomization.base_friction",
+            self.base_friction,
+            0.0,
+            10.0,
+        )?;
+        check_interval(
+            "objects.randomization.friction_scale",
+            self.friction_scale,
+            0.0,
+            10.0,
+        )?;
         check_interval("objects.randomization.scale", self.scale, 0.1, 10.0)?;
-        check_range("objects.randomization.position_noise", self.position_noise, 0.0, 1.0)
+        check_range(
+            "objects.randomization.position_noise",
+            self.position_noise,
+            0.0,
+            1.0,
+        )
     }
 }
 
 impl DisturbanceConfig {
     /// Checks that every magnitude is non-negative and bounded.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_range("objects.disturbance.hand_rotation_deg", self.hand_rotation_deg, 0.0, 180.0)?;
-        check_range("objects.disturbance.hand_distance_m", self.hand_distance_m, 0.0, 1.0)?;
-        check_range("objects.disturbance.object_position_m", self.object_position_m, 0.0, 1.0)?;
-        check_range("objects.disturbance.object_orientation_deg", self.object_orientation_deg, 0.0, 180.0)?;
-        check_range("objects.disturbance.goal_orientation_deg", self.goal_orientation_deg, 0.0, 180.0)?;
-        check_range("objects.disturbance.object_velocity_fraction", self.object_velocity_fraction, 0.0, 1.0)
+        check_range(
+            "objects.disturbance.hand_rotation_deg",
+            self.hand_rotation_deg,
+            0.0,
+            180.0,
+        )?;
+        check_range(
+            "objects.disturbance.hand_distance_m",
+            self.hand_distance_m,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "objects.disturbance.object_position_m",
+            self.object_position_m,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "objects.disturbance.object_orientation_deg",
+            self.object_orientation_deg,
+            0.0,
+            180.0,
+        )?;
+        check_range(
+            "objects.disturbance.goal_orientation_deg",
+            self.goal_orientation_deg,
+            0.0,
+            180.0,
+        )?;
+        check_range(
+            "objects.disturbance.object_velocity_fraction",
+            self.object_velocity_fraction,
+            0.0,
+            1.0,
+        )
     }
 }
 
@@ -251,14 +313,20 @@ impl ObjectsConfig {
         if selected.is_empty() {
             return Err(ConfigError::new(
                 "objects.split",
-                format!("selects no object (split `{:?}` has an empty list); allowed: a split with objects", self.split),
+                format!(
+                    "selects no object (split `{:?}` has an empty list); allowed: a split with objects",
+                    self.split
+                ),
             ));
         }
         for n in &self.only {
             if !self.split_names().contains(n) {
                 return Err(ConfigError::new(
                     "objects.only",
-                    format!("`{n}` is not in the selected split; allowed: {}", self.split_names().join(", ")),
+                    format!(
+                        "`{n}` is not in the selected split; allowed: {}",
+                        self.split_names().join(", ")
+                    ),
                 ));
             }
         }
@@ -294,7 +362,14 @@ impl ObjectsConfig {
     /// Names the environment uses: the selected split, restricted to `only` when it is non-empty.
     pub fn selected_names(&self) -> Vec<String> {
         let names = self.split_names();
-        if self.only.is_empty() { names } else { names.into_iter().filter(|n| self.only.contains(n)).collect() }
+        if self.only.is_empty() {
+            names
+        } else {
+            names
+                .into_iter()
+                .filter(|n| self.only.contains(n))
+                .collect()
+        }
     }
 
     /// A dynamic rigid body with the configured damping, for one object instance (add the colliders of
@@ -329,38 +404,68 @@ mod tests {
 
     #[test]
     fn unknown_object_lists_known_names() {
-        let c = ObjectsConfig { train: vec!["apple".into(), "teapot".into()], ..Default::default() };
-        let e = c.validate().err().expect("rejected");
+        let c = ObjectsConfig {
+            train: vec!["apple".into(), "teapot".into()],
+            ..Default::default()
+        };
+        let e = c.validate().expect_err("rejected");
         assert_eq!(e.key, "objects.train");
-        assert!(e.message.contains("teapot") && e.message.contains("banana, poker"), "{e}");
+        assert!(
+            e.message.contains("teapot") && e.message.contains("banana, poker"),
+            "{e}"
+        );
     }
 
     #[test]
     fn duplicates_and_bad_ranges_are_rejected() {
         let mut c = ObjectsConfig::default();
         c.test.push("apple".into());
-        assert_eq!(c.validate().err().expect("dup").key, "objects.test");
+        assert_eq!(c.validate().expect_err("dup").key, "objects.test");
         let mut c = ObjectsConfig::default();
         c.randomization.mass = [0.2, 0.1];
-        assert_eq!(c.validate().err().expect("range").key, "objects.randomization.mass");
-        let c = ObjectsConfig { source: ObjectSource::Dir, ..Default::default() };
-        assert_eq!(c.validate().err().expect("dir").key, "objects.dir");
+        assert_eq!(
+            c.validate().expect_err("range").key,
+            "objects.randomization.mass"
+        );
+        let c = ObjectsConfig {
+            source: ObjectSource::Dir,
+            ..Default::default()
+        };
+        assert_eq!(c.validate().expect_err("dir").key, "objects.dir");
     }
 
     #[test]
     fn toml_round_trip_and_unknown_keys() {
-        let c: ObjectsConfig =
-            toml::from_str("split = \"test\"\nonly = [\"fork\"]\n[randomization]\nmass = [0.02, 0.05]").expect("parse");
+        let c: ObjectsConfig = toml::from_str(
+            "split = \"test\"\nonly = [\"fork\"]\n[randomization]\nmass = [0.02, 0.05]",
+        )
+        .expect("parse");
         assert_eq!(c.selected_names(), vec!["fork".to_string()]);
         assert_eq!(c.randomization.mass, [0.02, 0.05]);
         assert_eq!(c.randomization.scale, [0.95, 1.05]);
-        let e = toml::from_str::<ObjectsConfig>("[disturbance]\nenable = true").err().expect("unknown").to_string();
+        let e = toml::from_str::<ObjectsConfig>("[disturbance]\nenable = true")
+            .expect_err("unknown")
+            .to_string();
         assert!(e.contains("enable"), "{e}");
     }
 
     #[test]
+    fn serialised_config_reads_back_equal() {
+        let c = ObjectsConfig {
+            source: ObjectSource::Dir,
+            dir: "/x/y".into(),
+            ..Default::default()
+        };
+        let text = toml::to_string(&c).expect("serialise");
+        assert_eq!(toml::from_str::<ObjectsConfig>(&text).expect("parse"), c);
+    }
+
+    #[test]
     fn relative_dir_resolves_against_base() {
-        let mut c = ObjectsConfig { dir: "objs".into(), ..Default::default() };
+        let mut c = ObjectsConfig {
+            dir: "objs".into(),
+            ..Default::default()
+        };
         c.resolve_relative_to(Path::new("/cfg"));
         assert_eq!(c.dir, PathBuf::from("/cfg/objs"));
     }

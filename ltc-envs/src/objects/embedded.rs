@@ -43,9 +43,21 @@ fn cup(body_d: f32, height: f32, handle: f32) -> Vec<Vec<Vector>> {
     let (z_lo, z_hi) = (0.25 * height, 0.8 * height);
     let t = 0.06 * height;
     let x_out = r + handle;
-    pieces.push(cuboid(v(r + 0.5 * handle - 1.0, 0.0, z_hi), v(0.5 * handle + 1.0, 0.5 * t, 0.5 * t), 0.0));
-    pieces.push(cuboid(v(r + 0.5 * handle - 1.0, 0.0, z_lo), v(0.5 * handle + 1.0, 0.5 * t, 0.5 * t), 0.0));
-    pieces.push(cuboid(v(x_out - 0.5 * t, 0.0, 0.5 * (z_lo + z_hi)), v(0.5 * t, 0.5 * t, 0.5 * (z_hi - z_lo)), 0.0));
+    pieces.push(cuboid(
+        v(r + 0.5 * handle - 1.0, 0.0, z_hi),
+        v(0.5 * handle + 1.0, 0.5 * t, 0.5 * t),
+        0.0,
+    ));
+    pieces.push(cuboid(
+        v(r + 0.5 * handle - 1.0, 0.0, z_lo),
+        v(0.5 * handle + 1.0, 0.5 * t, 0.5 * t),
+        0.0,
+    ));
+    pieces.push(cuboid(
+        v(x_out - 0.5 * t, 0.0, 0.5 * (z_lo + z_hi)),
+        v(0.5 * t, 0.5 * t, 0.5 * (z_hi - z_lo)),
+        0.0,
+    ));
     pieces
 }
 
@@ -86,7 +98,10 @@ fn stapler() -> Vec<Vec<Vector>> {
 
 /// A detergent bottle: box body and an off-centre cylindrical cap.
 fn washer() -> Vec<Vec<Vector>> {
-    vec![cuboid(v(0.0, 0.0, -16.0), v(48.0, 28.5, 110.0), 0.0), cylinder_z(v(20.0, 0.0, 110.0), 15.0, 16.0)]
+    vec![
+        cuboid(v(0.0, 0.0, -16.0), v(48.0, 28.5, 110.0), 0.0),
+        cylinder_z(v(20.0, 0.0, 110.0), 15.0, 16.0),
+    ]
 }
 
 /// The convex pieces of object `spec`, fitted to its measured extents (metres, centred at the origin).
@@ -94,12 +109,19 @@ pub fn embedded_pieces(spec: &ObjectSpec) -> Vec<Vec<Vector>> {
     let e = spec.extents_mm;
     let mut pieces = match spec.name {
         "apple" | "peach" | "orange" => vec![ellipsoid(Vector::ZERO, Vector::from_array(e) * 0.5)],
-        "lemon" => hull_of(vec![ellipsoid(Vector::ZERO, v(26.0, 29.5, 27.0)), sphere(v(30.5, 0.0, 0.0), 5.0), sphere(
-            v(-30.5, 0.0, 0.0),
-            5.0,
-        )]),
-        "strawberry" => hull_of(vec![sphere(v(0.0, 0.0, 6.0), 23.0), sphere(v(0.0, 0.0, -17.0), 6.0)]),
-        "pear" => hull_of(vec![sphere(v(0.0, -17.0, 0.0), 33.0), sphere(v(0.0, 28.0, 0.0), 22.0)]),
+        "lemon" => hull_of(vec![
+            ellipsoid(Vector::ZERO, v(26.0, 29.5, 27.0)),
+            sphere(v(30.5, 0.0, 0.0), 5.0),
+            sphere(v(-30.5, 0.0, 0.0), 5.0),
+        ]),
+        "strawberry" => hull_of(vec![
+            sphere(v(0.0, 0.0, 6.0), 23.0),
+            sphere(v(0.0, 0.0, -17.0), 6.0),
+        ]),
+        "pear" => hull_of(vec![
+            sphere(v(0.0, -17.0, 0.0), 33.0),
+            sphere(v(0.0, 28.0, 0.0), 22.0),
+        ]),
         "banana" => banana(),
         "pen" => vec![capsule(v(-64.0, 0.0, 0.0), v(64.0, 0.0, 0.0), 8.5)],
         "mug" => cup(94.0, 82.0, 24.0),
@@ -129,13 +151,18 @@ mod tests {
             let (lo, hi) = bounds(&embedded_pieces(s));
             let got = (hi - lo) * 1e3;
             let want = Vector::from_array(s.extents_mm);
-            assert!((got - want).abs().max_element() < 0.01, "{}: {got:?} vs {want:?}", s.name);
+            assert!(
+                (got - want).abs().max_element() < 0.01,
+                "{}: {got:?} vs {want:?}",
+                s.name
+            );
         }
     }
 
     #[test]
     fn compounds_keep_their_character() {
-        let count = |n: &str| embedded_pieces(crate::objects::table::find_spec(n).expect("known")).len();
+        let count =
+            |n: &str| embedded_pieces(crate::objects::table::find_spec(n).expect("known")).len();
         assert_eq!(count("banana"), 4);
         assert_eq!(count("bowl"), 17);
         assert_eq!(count("poker"), 1);

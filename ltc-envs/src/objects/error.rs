@@ -31,7 +31,9 @@ pub enum ObjectError {
         message: String,
     },
     /// A convex hull could not be built (degenerate, e.g. coplanar, points).
-    #[error("object `{object}`: convex hull of piece {piece} failed ({points} points; degenerate geometry)")]
+    #[error(
+        "object `{object}`: convex hull of piece {piece} failed ({points} points; degenerate geometry)"
+    )]
     Hull {
         /// Paper name of the object.
         object: String,

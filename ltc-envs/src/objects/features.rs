@@ -67,14 +67,22 @@ impl HullPlanes {
 
     /// Signed depth of `p` below the hull boundary: positive inside, zero on the surface, negative outside.
     pub fn depth(&self, p: Vector) -> f32 {
-        self.planes.iter().map(|(n, d)| d - n.dot(p)).fold(f32::INFINITY, f32::min)
+        self.planes
+            .iter()
+            .map(|(n, d)| d - n.dot(p))
+            .fold(f32::INFINITY, f32::min)
     }
 }
 
 /// Samples `n` points uniformly over the area of `mesh` (triangle chosen with probability ∝ area, then a uniform
 /// point in it). Points deeper than 0.1 mm inside any of `hulls` are rejected and redrawn, so a compound's overlaps
 /// and shared inner faces do not count as surface (pass no hulls to keep every point). Deterministic given `rng`.
-pub fn sample_surface(mesh: &SurfaceMesh, hulls: &[ConvexPolyhedron], n: usize, rng: &mut impl Rng) -> Vec<[f32; 3]> {
+pub fn sample_surface(
+    mesh: &SurfaceMesh,
+    hulls: &[ConvexPolyhedron],
+    n: usize,
+    rng: &mut impl Rng,
+) -> Vec<[f32; 3]> {
     let mut cum = Vec::with_capacity(mesh.triangles.len());
     let mut total = 0.0;
     for t in 0..mesh.triangles.len() {
@@ -115,7 +123,10 @@ pub trait ShapeEncoder {
 
 /// Principal frame of a point cloud: centroid, eigenvalues of the covariance (descending), unit axes.
 fn principal_frame(points: &[[f32; 3]]) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
-    let rows: Vec<Vec<f64>> = points.iter().map(|p| p.iter().map(|&x| f64::from(x)).collect()).collect();
+    let rows: Vec<Vec<f64>> = points
+        .iter()
+        .map(|p| p.iter().map(|&x| f64::from(x)).collect())
+        .collect();
     let (mean, cov) = mean_and_covariance(&rows);
     let (values, axes) = symmetric_eigen(&cov);
     (mean, values.into_iter().map(|v| v.max(0.0)).collect(), axes)
@@ -138,7 +149,11 @@ pub fn extent_ratios(points: &[[f32; 3]]) -> [f64; 2] {
     let (mean, _, axes) = principal_frame(points);
     let c = coords(points, &mean, &axes);
     let span = |k: usize| {
-        let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p[k]), h.max(p[k])));
+        let (lo, hi) = c
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p[k]), h.max(p[k]))
+            });
         (hi - lo).max(0.0)
     };
     let mut s = [span(0), span(1), span(2)];
@@ -176,7 +191,11 @@ impl Default for GeometricDescriptor {
 
 impl GeometricDescriptor {
     fn slice_stats(&self, c: &[[f64; 3]], lambda1: f64) -> (f64, f64) {
-        let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p[0]), h.max(p[0])));
+        let (lo, hi) = c
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p[0]), h.max(p[0]))
+            });
         let n = self.slices.max(1);
         let width = (hi - lo).max(1e-12) / n as f64;
         let mut bins: Vec<Vec<Vec<f64>>> = vec![Vec::new(); n];
@@ -206,9 +225,16 @@ impl ShapeEncoder for GeometricDescriptor {
     }
 
     fn component_names(&self) -> Vec<String> {
-        ["s2_over_s1", "s3_over_s2", "a2_over_a1", "a3_over_a2", "slice_width", "slice_aspect"]
-            .map(String::from)
-            .to_vec()
+        [
+            "s2_over_s1",
+            "s3_over_s2",
+            "a2_over_a1",
+            "a3_over_a2",
+            "slice_width",
+            "slice_aspect",
+        ]
+        .map(String::from)
+        .to_vec()
     }
 
     fn encode(&self, points: &[[f32; 3]]) -> Vec<f64> {
@@ -221,7 +247,14 @@ impl ShapeEncoder for GeometricDescriptor {
         let [r2, r3] = extent_ratios(points);
         let (sw, sa) = self.slice_stats(&c, l1);
         let l2 = l[1].max(1e-18);
-        vec![(l[1] / l1).sqrt(), (l[2] / l2).sqrt(), r2, r3, sw.min(1.0), sa]
+        vec![
+            (l[1] / l1).sqrt(),
+            (l[2] / l2).sqrt(),
+            r2,
+            r3,
+            sw.min(1.0),
+            sa,
+        ]
     }
 }
 
@@ -246,11 +279,25 @@ pub struct ShapeFeatures {
 /// other two the one with the smallest mean a3/a1 is flat, the last regular.
 pub fn name_clusters(labels: &[usize], ratios: &[[f64; 2]], k: usize) -> Vec<ShapeClass> {
     let mean = |c: usize, j: usize| {
-        let v: Vec<f64> = labels.iter().zip(ratios).filter(|(l, _)| **l == c).map(|(_, r)| r[j]).collect();
-        if v.is_empty() { f64::INFINITY } else { v.iter().sum::<f64>() / v.len() as f64 }
+        let v: Vec<f64> = labels
+            .iter()
+            .zip(ratios)
+            .filter(|(l, _)| **l == c)
+            .map(|(_, r)| r[j])
+            .collect();
+        if v.is_empty() {
+            f64::INFINITY
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
     };
-    let elongated = (0..k).min_by(|&a, &b| mean(a, 0).total_cmp(&mean(b, 0))).unwrap_or(0);
-    let flat = (0..k).filter(|&c| c != elongated).min_by(|&a, &b| mean(a, 1).total_cmp(&mean(b, 1))).unwrap_or(0);
+    let elongated = (0..k)
+        .min_by(|&a, &b| mean(a, 0).total_cmp(&mean(b, 0)))
+        .unwrap_or(0);
+    let flat = (0..k)
+        .filter(|&c| c != elongated)
+        .min_by(|&a, &b| mean(a, 1).total_cmp(&mean(b, 1)))
+        .unwrap_or(0);
     labels
         .iter()
         .map(|&l| {
@@ -273,8 +320,12 @@ pub fn fit_shape_features(
     encoder: &dyn ShapeEncoder,
 ) -> Result<ShapeFeatures, String> {
     let descriptors: Vec<Vec<f64>> = points.iter().map(|p| encoder.encode(p)).collect();
-    let train: Vec<Vec<f64>> =
-        descriptors.iter().zip(is_train).filter(|(_, t)| **t).map(|(d, _)| d.clone()).collect();
+    let train: Vec<Vec<f64>> = descriptors
+        .iter()
+        .zip(is_train)
+        .filter(|(_, t)| **t)
+        .map(|(d, _)| d.clone())
+        .collect();
     let pca = Pca::fit(&train, 2)?;
     let projected: Vec<Vec<f64>> = descriptors.iter().map(|d| pca.project(d)).collect();
     let (labels, _) = kmeans(&projected, 3, 100);
@@ -284,7 +335,10 @@ pub fn fit_shape_features(
         encoder: encoder.name().to_string(),
         component_names: encoder.component_names(),
         descriptors,
-        features: projected.iter().map(|p| [p[0] as f32, p[1] as f32]).collect(),
+        features: projected
+            .iter()
+            .map(|p| [p[0] as f32, p[1] as f32])
+            .collect(),
         pca,
         classes,
     })
@@ -299,7 +353,12 @@ mod tests {
 
     fn box_points(half: Vector, n: usize, seed: u64) -> Vec<[f32; 3]> {
         let h = hulls("box", &[cuboid(Vector::ZERO, half, 0.0)]).expect("hull");
-        sample_surface(&surface_of_hulls(&h), &h, n, &mut ChaCha8Rng::seed_from_u64(seed))
+        sample_surface(
+            &surface_of_hulls(&h),
+            &h,
+            n,
+            &mut ChaCha8Rng::seed_from_u64(seed),
+        )
     }
 
     #[test]
@@ -310,7 +369,10 @@ mod tests {
         let mut on_big_faces = 0;
         for p in &pts {
             let d = [0, 1, 2].map(|k| (half[k] - p[k].abs()).abs());
-            assert!(d.iter().copied().fold(f32::INFINITY, f32::min) < 1e-6, "{p:?} not on surface");
+            assert!(
+                d.iter().copied().fold(f32::INFINITY, f32::min) < 1e-6,
+                "{p:?} not on surface"
+            );
             assert!((0..3).all(|k| p[k].abs() <= half[k] + 1e-6));
             on_big_faces += usize::from(d[2] < 1e-6);
         }
@@ -324,17 +386,38 @@ mod tests {
     fn compound_samples_lie_on_the_union_surface() {
         use crate::objects::geometry::sphere;
         // Two overlapping balls (hulls of sampled spheres): every point on some hull's boundary, none buried.
-        let h = hulls("balls", &[sphere(Vector::ZERO, 0.05), sphere(Vector::new(0.06, 0.0, 0.0), 0.05)]).expect("hull");
+        let h = hulls(
+            "balls",
+            &[
+                sphere(Vector::ZERO, 0.05),
+                sphere(Vector::new(0.06, 0.0, 0.0), 0.05),
+            ],
+        )
+        .expect("hull");
         let planes: Vec<HullPlanes> = h.iter().map(HullPlanes::new).collect();
-        let pts = sample_surface(&surface_of_hulls(&h), &h, 3000, &mut ChaCha8Rng::seed_from_u64(9));
+        let pts = sample_surface(
+            &surface_of_hulls(&h),
+            &h,
+            3000,
+            &mut ChaCha8Rng::seed_from_u64(9),
+        );
         assert_eq!(pts.len(), 3000);
         for p in &pts {
-            let d: Vec<f32> = planes.iter().map(|pl| pl.depth(Vector::from_array(*p))).collect();
-            assert!(d.iter().any(|x| x.abs() < 1e-5), "{p:?} on no boundary: {d:?}");
+            let d: Vec<f32> = planes
+                .iter()
+                .map(|pl| pl.depth(Vector::from_array(*p)))
+                .collect();
+            assert!(
+                d.iter().any(|x| x.abs() < 1e-5),
+                "{p:?} on no boundary: {d:?}"
+            );
             assert!(d.iter().all(|x| *x < 1e-4), "{p:?} buried: {d:?}");
         }
         // The overlap lens (x in [0.01, 0.05]) holds no surface point strictly between the two caps' inner sides.
-        assert!(pts.iter().all(|p| !(p[0] > 0.02 && p[0] < 0.04 && p[1].hypot(p[2]) < 0.03)));
+        assert!(
+            pts.iter()
+                .all(|p| !(p[0] > 0.02 && p[0] < 0.04 && p[1].hypot(p[2]) < 0.03))
+        );
     }
 
     #[test]
@@ -346,13 +429,28 @@ mod tests {
         let plate = e.encode(&box_points(Vector::new(0.1, 0.08, 0.0025), 3000, 1));
         let cube = e.encode(&box_points(Vector::splat(0.05), 3000, 1));
         // Spans: rod 200 × 20 × 10 mm, plate 200 × 160 × 5 mm.
-        assert!((rod[2] - 0.1).abs() < 0.005 && (rod[3] - 0.5).abs() < 0.02, "rod {rod:?}");
-        assert!((plate[2] - 0.8).abs() < 0.01 && (plate[3] - 0.031).abs() < 0.005, "plate {plate:?}");
+        assert!(
+            (rod[2] - 0.1).abs() < 0.005 && (rod[3] - 0.5).abs() < 0.02,
+            "rod {rod:?}"
+        );
+        assert!(
+            (plate[2] - 0.8).abs() < 0.01 && (plate[3] - 0.031).abs() < 0.005,
+            "plate {plate:?}"
+        );
         // σ ratios follow the spans' order; a cube is ~1 everywhere.
-        assert!(rod[0] < 0.15 && plate[0] > 0.7 && plate[1] < 0.1 && cube[0] > 0.9 && cube[1] > 0.9, "{cube:?}");
+        assert!(
+            rod[0] < 0.15 && plate[0] > 0.7 && plate[1] < 0.1 && cube[0] > 0.9 && cube[1] > 0.9,
+            "{cube:?}"
+        );
         // Slice width: small for the rod, large for plate and cube; slice aspect: small only for the plate
         // (the rod's 2:1 cross-section gives about 0.5–0.6).
-        assert!(rod[4] < 0.15 && plate[4] > 0.6 && cube[4] > 0.8, "{rod:?} {plate:?} {cube:?}");
-        assert!(plate[5] < 0.1 && (0.45..0.7).contains(&rod[5]) && cube[5] > 0.8, "{rod:?} {plate:?} {cube:?}");
+        assert!(
+            rod[4] < 0.15 && plate[4] > 0.6 && cube[4] > 0.8,
+            "{rod:?} {plate:?} {cube:?}"
+        );
+        assert!(
+            plate[5] < 0.1 && (0.45..0.7).contains(&rod[5]) && cube[5] > 0.8,
+            "{rod:?} {plate:?} {cube:?}"
+        );
     }
 }

@@ -21,12 +21,18 @@ impl SurfaceMesh {
     /// The three corners of triangle `t`.
     pub fn corners(&self, t: usize) -> [[f32; 3]; 3] {
         let [a, b, c] = self.triangles[t];
-        [self.vertices[a as usize], self.vertices[b as usize], self.vertices[c as usize]]
+        [
+            self.vertices[a as usize],
+            self.vertices[b as usize],
+            self.vertices[c as usize],
+        ]
     }
 
     /// Total surface area in m².
     pub fn area(&self) -> f64 {
-        (0..self.triangles.len()).map(|t| triangle_area(&self.corners(t))).sum()
+        (0..self.triangles.len())
+            .map(|t| triangle_area(&self.corners(t)))
+            .sum()
     }
 }
 
@@ -84,7 +90,12 @@ pub fn shape_from_hulls(hulls: &[ConvexPolyhedron]) -> SharedShape {
     if let [one] = hulls {
         SharedShape::new(one.clone())
     } else {
-        SharedShape::compound(hulls.iter().map(|h| (Pose::IDENTITY, SharedShape::new(h.clone()))).collect())
+        SharedShape::compound(
+            hulls
+                .iter()
+                .map(|h| (Pose::IDENTITY, SharedShape::new(h.clone())))
+                .collect(),
+        )
     }
 }
 
@@ -95,7 +106,8 @@ pub fn surface_of_hulls(hulls: &[ConvexPolyhedron]) -> SurfaceMesh {
         let (v, t) = h.to_trimesh();
         let base = mesh.vertices.len() as u32;
         mesh.vertices.extend(v.iter().map(|p| p.to_array()));
-        mesh.triangles.extend(t.iter().map(|[a, b, c]| [a + base, b + base, c + base]));
+        mesh.triangles
+            .extend(t.iter().map(|[a, b, c]| [a + base, b + base, c + base]));
     }
     mesh
 }
@@ -161,7 +173,12 @@ pub fn cylinder_z(center: Vector, r: f32, half_h: f32) -> Vec<Vector> {
 
 /// One wall segment of a solid of revolution about z: the part between angles `a0`, `a1` (radians) of a shell whose
 /// inner/outer radii are `(r_in, r_out)` at `z0` and `(r_in_top, r_out_top)` at `z1`.
-pub fn shell_sector(a0: f32, a1: f32, bottom: (f32, f32, f32), top: (f32, f32, f32)) -> Vec<Vector> {
+pub fn shell_sector(
+    a0: f32,
+    a1: f32,
+    bottom: (f32, f32, f32),
+    top: (f32, f32, f32),
+) -> Vec<Vector> {
     let mut pts = Vec::with_capacity(12);
     for a in [a0, 0.5 * (a0 + a1), a1] {
         let (s, c) = a.sin_cos();
@@ -176,11 +193,20 @@ pub fn shell_sector(a0: f32, a1: f32, bottom: (f32, f32, f32), top: (f32, f32, f
 /// A dish (bowl or plate) about z: a base disc of radius `base_r` and thickness `wall`, and `n` wall sectors rising
 /// from the base rim to radius `rim_r` at height `height`. Concave as a whole, each piece convex.
 pub fn dish(base_r: f32, rim_r: f32, height: f32, wall: f32, n: usize) -> Vec<Vec<Vector>> {
-    let mut pieces = vec![cylinder_z(Vector::new(0.0, 0.0, 0.5 * wall), base_r, 0.5 * wall)];
+    let mut pieces = vec![cylinder_z(
+        Vector::new(0.0, 0.0, 0.5 * wall),
+        base_r,
+        0.5 * wall,
+    )];
     for k in 0..n {
         let a0 = std::f32::consts::TAU * k as f32 / n as f32;
         let a1 = std::f32::consts::TAU * (k + 1) as f32 / n as f32;
-        pieces.push(shell_sector(a0, a1, (base_r - wall, base_r, 0.0), (rim_r - wall, rim_r, height)));
+        pieces.push(shell_sector(
+            a0,
+            a1,
+            (base_r - wall, base_r, 0.0),
+            (rim_r - wall, rim_r, height),
+        ));
     }
     pieces
 }
@@ -191,10 +217,18 @@ mod tests {
 
     #[test]
     fn fit_to_extents_gives_exact_box() {
-        let mut pieces = vec![sphere(Vector::new(1.0, 2.0, 3.0), 0.5), cuboid(Vector::ZERO, Vector::splat(0.1), 0.3)];
+        let mut pieces = vec![
+            sphere(Vector::new(1.0, 2.0, 3.0), 0.5),
+            cuboid(Vector::ZERO, Vector::splat(0.1), 0.3),
+        ];
         fit_to_extents(&mut pieces, Vector::new(0.2, 0.1, 0.05));
         let (lo, hi) = bounds(&pieces);
-        assert!(((hi - lo) - Vector::new(0.2, 0.1, 0.05)).abs().max_element() < 1e-6);
+        assert!(
+            ((hi - lo) - Vector::new(0.2, 0.1, 0.05))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
         assert!((lo + hi).abs().max_element() < 1e-6);
     }
 
@@ -208,7 +242,7 @@ mod tests {
     #[test]
     fn degenerate_piece_is_an_error() {
         let flat = vec![Vector::ZERO, Vector::X, Vector::X * 2.0];
-        let e = hulls("sheet", &[flat]).err().expect("degenerate");
+        let e = hulls("sheet", &[flat]).expect_err("degenerate");
         assert!(e.to_string().contains("sheet"), "{e}");
     }
 }

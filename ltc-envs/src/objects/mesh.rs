@@ -37,11 +37,19 @@ pub struct UrdfInfo {
 /// The folder holding the model folders: `dir/models` if that exists, else `dir` itself.
 pub fn models_root(dir: &Path) -> PathBuf {
     let nested = dir.join("models");
-    if nested.is_dir() { nested } else { dir.to_path_buf() }
+    if nested.is_dir() {
+        nested
+    } else {
+        dir.to_path_buf()
+    }
 }
 
 fn malformed(object: &str, path: &Path, message: impl Into<String>) -> ObjectError {
-    ObjectError::Malformed { object: object.into(), path: path.to_path_buf(), message: message.into() }
+    ObjectError::Malformed {
+        object: object.into(),
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
 }
 
 /// Reads `urdf_path` and returns its first link's inertial and collision mesh.
@@ -57,12 +65,22 @@ pub fn read_urdf(object: &str, urdf_path: &Path) -> ObjectResult<UrdfInfo> {
         create_colliders_from_visual_shapes: false,
         ..Default::default()
     };
-    let (_, robot) =
-        UrdfRobot::from_str(&text, options, folder).map_err(|e| malformed(object, urdf_path, e.to_string()))?;
-    let link = robot.links.first().ok_or_else(|| malformed(object, urdf_path, "no <link>"))?;
-    let collision = link.collision.first().ok_or_else(|| malformed(object, urdf_path, "link has no <collision>"))?;
+    let (_, robot) = UrdfRobot::from_str(&text, options, folder)
+        .map_err(|e| malformed(object, urdf_path, e.to_string()))?;
+    let link = robot
+        .links
+        .first()
+        .ok_or_else(|| malformed(object, urdf_path, "no <link>"))?;
+    let collision = link
+        .collision
+        .first()
+        .ok_or_else(|| malformed(object, urdf_path, "link has no <collision>"))?;
     let Geometry::Mesh { filename, scale } = &collision.geometry else {
-        return Err(malformed(object, urdf_path, "the <collision> geometry is not a <mesh>"));
+        return Err(malformed(
+            object,
+            urdf_path,
+            "the <collision> geometry is not a <mesh>",
+        ));
     };
     let s = scale.as_ref().map_or([1.0; 3], |s| s.0);
     let (xyz, rpy) = (collision.origin.xyz.0, collision.origin.rpy.0);
@@ -88,23 +106,27 @@ pub fn parse_obj_pieces(text: &str) -> Result<Vec<Vec<Vector>>, String> {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let c: Vec<f32> = it.take(3).map(str::parse).collect::<Result<_, _>>().map_err(|e| {
-                    format!("line {}: bad vertex: {e}", lineno + 1)
-                })?;
+                let c: Vec<f32> = it
+                    .take(3)
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| format!("line {}: bad vertex: {e}", lineno + 1))?;
                 if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
-                    return Err(format!("line {}: a vertex needs 3 finite coordinates", lineno + 1));
+                    return Err(format!(
+                        "line {}: a vertex needs 3 finite coordinates",
+                        lineno + 1
+                    ));
                 }
                 vertices.push(Vector::new(c[0], c[1], c[2]));
             }
-            Some("o" | "g") => {
-                if pieces.last().is_some_and(|p| !p.is_empty()) {
-                    pieces.push(Vec::new());
-                }
+            Some("o" | "g") if pieces.last().is_some_and(|p| !p.is_empty()) => {
+                pieces.push(Vec::new())
             }
             Some("f") => {
                 let current = pieces.last_mut().ok_or("internal: no piece")?;
                 for tok in it {
-                    let idx = face_index(tok, vertices.len()).map_err(|e| format!("line {}: {e}", lineno + 1))?;
+                    let idx = face_index(tok, vertices.len())
+                        .map_err(|e| format!("line {}: {e}", lineno + 1))?;
                     current.push(idx);
                 }
             }
@@ -128,18 +150,26 @@ pub fn parse_obj_pieces(text: &str) -> Result<Vec<Vec<Vector>>, String> {
 
 fn face_index(tok: &str, num_vertices: usize) -> Result<usize, String> {
     let first = tok.split('/').next().unwrap_or("");
-    let i: i64 = first.parse().map_err(|_| format!("bad face index `{tok}`"))?;
+    let i: i64 = first
+        .parse()
+        .map_err(|_| format!("bad face index `{tok}`"))?;
     let n = num_vertices as i64;
     let zero_based = if i > 0 { i - 1 } else { n + i };
     if i == 0 || zero_based < 0 || zero_based >= n {
-        return Err(format!("face index {i} out of range (1..={n} vertices defined so far)"));
+        return Err(format!(
+            "face index {i} out of range (1..={n} vertices defined so far)"
+        ));
     }
     Ok(zero_based as usize)
 }
 
 /// Loads the convex pieces of model `model` (object `object`) from the collection at `dir`, in the URDF's frame
 /// (metres, mesh scale and collision origin applied). Returns the pieces and the URDF information.
-pub fn load_model_pieces(object: &str, model: &str, dir: &Path) -> ObjectResult<(Vec<Vec<Vector>>, UrdfInfo)> {
+pub fn load_model_pieces(
+    object: &str,
+    model: &str,
+    dir: &Path,
+) -> ObjectResult<(Vec<Vec<Vector>>, UrdfInfo)> {
     let urdf_path = models_root(dir).join(model).join("model.urdf");
     let info = read_urdf(object, &urdf_path)?;
     let mesh_path = &info.collision_mesh;
@@ -173,8 +203,19 @@ mod tests {
 
     #[test]
     fn bad_obj_is_reported_with_line() {
-        assert!(parse_obj_pieces("v 0 0\n").err().expect("bad").contains("line 1"));
-        assert!(parse_obj_pieces("v 0 0 0\nf 1 2 3\n").err().expect("range").contains("out of range"));
-        assert_eq!(parse_obj_pieces("# nothing\n").err().expect("empty"), "no faces");
+        assert!(
+            parse_obj_pieces("v 0 0\n")
+                .expect_err("bad")
+                .contains("line 1")
+        );
+        assert!(
+            parse_obj_pieces("v 0 0 0\nf 1 2 3\n")
+                .expect_err("range")
+                .contains("out of range")
+        );
+        assert_eq!(
+            parse_obj_pieces("# nothing\n").expect_err("empty"),
+            "no faces"
+        );
     }
 }

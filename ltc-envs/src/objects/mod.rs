@@ -3,6 +3,8 @@
 //! - [`ObjectsConfig`] — the `[objects]` config section (source, lists, split, randomization, disturbance).
 //! - [`ObjectCatalog::load`] — builds or loads the 20 objects: collider [`SharedShape`](rapier3d::geometry::SharedShape),
 //!   extents, [`ShapeClass`], 2-D feature; [`ObjectCatalog::assign_objects`] for META training.
+//! - [`CatalogObject::colliders`] + [`ObjectsConfig::body_builder`] — one rapier collider per convex piece on one
+//!   damped body (not a compound collider: see [`CatalogObject::colliders`] for the rapier 0.36.1 defect).
 //! - [`sample_randomization`] / [`sample_disturbance`] — per-env draws from a passed-in seeded generator.
 //! - [`ShapeEncoder`] / [`GeometricDescriptor`], [`Pca`], [`kmeans`] — the shape-feature pipeline as pure functions.
 
@@ -18,16 +20,20 @@ mod randomization;
 mod table;
 
 pub use catalog::{CatalogObject, NOMINAL_DENSITY, ObjectCatalog, assign_blocks};
-pub use config::{DisturbanceConfig, InertiaMode, ObjectSource, ObjectsConfig, RandomizationConfig, SplitSelection};
+pub use config::{
+    DisturbanceConfig, InertiaMode, ObjectSource, ObjectsConfig, RandomizationConfig,
+    SplitSelection,
+};
 pub use embedded::embedded_pieces;
 pub use error::{ObjectError, ObjectResult};
 pub use features::{
-    GeometricDescriptor, HullPlanes, ShapeClass, ShapeEncoder, ShapeFeatures, extent_ratios, fit_shape_features,
-    name_clusters,
-    sample_surface,
+    GeometricDescriptor, HullPlanes, ShapeClass, ShapeEncoder, ShapeFeatures, extent_ratios,
+    fit_shape_features, name_clusters, sample_surface,
 };
 pub use geometry::{SurfaceMesh, hulls, shape_from_hulls, surface_of_hulls, triangle_area};
 pub use mesh::{UrdfInfo, load_model_pieces, models_root, parse_obj_pieces, read_urdf};
 pub use pca::{Pca, kmeans, symmetric_eigen};
-pub use randomization::{ObjectParams, ObservationDisturbance, sample_disturbance, sample_randomization};
+pub use randomization::{
+    ObjectParams, ObservationDisturbance, sample_disturbance, sample_randomization,
+};
 pub use table::{OBJECT_SPECS, ObjectSpec, Split, find_spec, known_names};

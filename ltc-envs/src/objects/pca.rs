@@ -7,9 +7,18 @@
 pub fn symmetric_eigen(matrix: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
     let n = matrix.len();
     let mut a: Vec<Vec<f64>> = matrix.to_vec();
-    let mut v: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect()).collect();
+    let mut v: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
     for _sweep in 0..100 {
-        let off: f64 = (0..n).map(|i| (0..n).filter(|&j| j != i).map(|j| a[i][j] * a[i][j]).sum::<f64>()).sum();
+        let off: f64 = (0..n)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| a[i][j] * a[i][j])
+                    .sum::<f64>()
+            })
+            .sum();
         if off < 1e-30 {
             break;
         }
@@ -22,16 +31,21 @@ pub fn symmetric_eigen(matrix: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
                 let t = if theta == 0.0 { 1.0 } else { t };
                 let (c, s) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
-                for k in 0..n {
-                    let (akp, akq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
+                for row in a.iter_mut() {
+                    let (akp, akq) = (row[p], row[q]);
+                    row[p] = c * akp - s * akq;
+                    row[q] = s * akp + c * akq;
                 }
-                for k in 0..n {
-                    let (apk, aqk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
+                let (mut row_p, mut row_q) = (a[p].clone(), a[q].clone());
+                for ((xp, xq), (&apk, &aqk)) in row_p
+                    .iter_mut()
+                    .zip(row_q.iter_mut())
+                    .zip(a[p].iter().zip(&a[q]))
+                {
+                    *xp = c * apk - s * aqk;
+                    *xq = s * apk + c * aqk;
                 }
+                (a[p], a[q]) = (row_p, row_q);
                 for row in v.iter_mut() {
                     let (vp, vq) = (row[p], row[q]);
                     row[p] = c * vp - s * vq;
@@ -47,7 +61,10 @@ pub fn symmetric_eigen(matrix: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
         .iter()
         .map(|&k| {
             let mut e: Vec<f64> = (0..n).map(|i| v[i][k]).collect();
-            let big = e.iter().copied().fold(0.0_f64, |m, x| if x.abs() > m.abs() { x } else { m });
+            let big = e
+                .iter()
+                .copied()
+                .fold(0.0_f64, |m, x| if x.abs() > m.abs() { x } else { m });
             if big < 0.0 {
                 e.iter_mut().for_each(|x| *x = -*x);
             }
@@ -94,7 +111,10 @@ impl Pca {
     pub fn fit(rows: &[Vec<f64>], k: usize) -> Result<Pca, String> {
         let d = rows.first().map_or(0, Vec::len);
         if rows.len() < 2 || rows.iter().any(|r| r.len() != d) || k == 0 || k > d {
-            return Err(format!("PCA needs >= 2 rows of equal length >= k (got {} rows, d = {d}, k = {k})", rows.len()));
+            return Err(format!(
+                "PCA needs >= 2 rows of equal length >= k (got {} rows, d = {d}, k = {k})",
+                rows.len()
+            ));
         }
         let (mean, cov) = mean_and_covariance(rows);
         let (values, vectors) = symmetric_eigen(&cov);
@@ -110,13 +130,23 @@ impl Pca {
     pub fn project(&self, row: &[f64]) -> Vec<f64> {
         self.components
             .iter()
-            .map(|c| c.iter().zip(row).zip(&self.mean).map(|((ci, x), m)| ci * (x - m)).sum())
+            .map(|c| {
+                c.iter()
+                    .zip(row)
+                    .zip(&self.mean)
+                    .map(|((ci, x), m)| ci * (x - m))
+                    .sum()
+            })
             .collect()
     }
 
     /// Fraction of the total variance the kept components explain.
     pub fn explained_ratio(&self) -> f64 {
-        if self.total_variance > 0.0 { self.variances.iter().sum::<f64>() / self.total_variance } else { 0.0 }
+        if self.total_variance > 0.0 {
+            self.variances.iter().sum::<f64>() / self.total_variance
+        } else {
+            0.0
+        }
     }
 }
 
@@ -124,41 +154,88 @@ fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
-/// K-means (Lloyd) with a deterministic farthest-point initialisation: the first centre is the point farthest from
-/// the mean, each next one the point farthest from the centres so far. Returns each point's cluster and the centres.
-pub fn kmeans(points: &[Vec<f64>], k: usize, max_iter: usize) -> (Vec<usize>, Vec<Vec<f64>>) {
-    if points.is_empty() || k == 0 {
-        return (Vec::new(), Vec::new());
-    }
-    let k = k.min(points.len());
-    let (mean, _) = mean_and_covariance(points);
-    let farthest = |from: &dyn Fn(&[f64]) -> f64| {
-        (0..points.len()).fold(0, |best, i| if from(&points[i]) > from(&points[best]) { i } else { best })
-    };
-    let mut centres = vec![points[farthest(&|p| dist2(p, &mean))].clone()];
+fn nearest(p: &[f64], centres: &[Vec<f64>]) -> usize {
+    (0..centres.len()).fold(0, |b, c| {
+        if dist2(p, &centres[c]) < dist2(p, &centres[b]) {
+            c
+        } else {
+            b
+        }
+    })
+}
+
+/// Farthest-point initialisation from `points[first]`: each next centre is the point farthest from those chosen.
+fn farthest_point_init(points: &[Vec<f64>], first: usize, k: usize) -> Vec<Vec<f64>> {
+    let mut centres = vec![points[first].clone()];
     while centres.len() < k {
-        let next = farthest(&|p| centres.iter().map(|c| dist2(p, c)).fold(f64::INFINITY, f64::min));
+        let gap = |p: &Vec<f64>| {
+            centres
+                .iter()
+                .map(|c| dist2(p, c))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let next = (0..points.len()).fold(0, |b, i| {
+            if gap(&points[i]) > gap(&points[b]) {
+                i
+            } else {
+                b
+            }
+        });
         centres.push(points[next].clone());
     }
+    centres
+}
+
+/// Lloyd iterations from `centres` until the labels stop changing. Returns labels, centres and the within-cluster
+/// sum of squared distances.
+fn lloyd(
+    points: &[Vec<f64>],
+    mut centres: Vec<Vec<f64>>,
+    max_iter: usize,
+) -> (Vec<usize>, Vec<Vec<f64>>, f64) {
     let mut labels = vec![usize::MAX; points.len()];
     for _ in 0..max_iter {
-        let new: Vec<usize> = points
-            .iter()
-            .map(|p| (0..k).fold(0, |b, c| if dist2(p, &centres[c]) < dist2(p, &centres[b]) { c } else { b }))
-            .collect();
+        let new: Vec<usize> = points.iter().map(|p| nearest(p, &centres)).collect();
         if new == labels {
             break;
         }
         labels = new;
         for (c, centre) in centres.iter_mut().enumerate() {
-            let members: Vec<Vec<f64>> =
-                points.iter().zip(&labels).filter(|(_, l)| **l == c).map(|(p, _)| p.clone()).collect();
+            let members: Vec<Vec<f64>> = points
+                .iter()
+                .zip(&labels)
+                .filter(|(_, l)| **l == c)
+                .map(|(p, _)| p.clone())
+                .collect();
             if !members.is_empty() {
                 *centre = mean_and_covariance(&members).0;
             }
         }
     }
-    (labels, centres)
+    let sse = points
+        .iter()
+        .zip(&labels)
+        .map(|(p, &l)| dist2(p, &centres[l]))
+        .sum();
+    (labels, centres, sse)
+}
+
+/// K-means (Lloyd) with deterministic restarts: one farthest-point initialisation from every point in turn, keeping
+/// the clustering with the smallest within-cluster sum of squares (the first one on ties). Returns each point's
+/// cluster and the centres. Meant for small sets (cost grows with the square of the number of points).
+pub fn kmeans(points: &[Vec<f64>], k: usize, max_iter: usize) -> (Vec<usize>, Vec<Vec<f64>>) {
+    if points.is_empty() || k == 0 {
+        return (Vec::new(), Vec::new());
+    }
+    let k = k.min(points.len());
+    let mut best: Option<(Vec<usize>, Vec<Vec<f64>>, f64)> = None;
+    for first in 0..points.len() {
+        let run = lloyd(points, farthest_point_init(points, first, k), max_iter);
+        if best.as_ref().is_none_or(|b| run.2 < b.2 - 1e-12) {
+            best = Some(run);
+        }
+    }
+    best.map(|(l, c, _)| (l, c)).unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -182,14 +259,26 @@ mod tests {
             .map(|i| {
                 let t = f64::from(i) - 10.0;
                 let w = if i % 2 == 0 { 0.01 } else { -0.01 };
-                vec![t / 3.0 + 2.0 * w / 3.0, 2.0 * t / 3.0 - 2.0 * w / 3.0 + 5.0, 2.0 * t / 3.0 + w / 3.0]
+                vec![
+                    t / 3.0 + 2.0 * w / 3.0,
+                    2.0 * t / 3.0 - 2.0 * w / 3.0 + 5.0,
+                    2.0 * t / 3.0 + w / 3.0,
+                ]
             })
             .collect();
         let pca = Pca::fit(&rows, 2).expect("fit");
         let c = &pca.components[0];
-        assert!((c[0] - 1.0 / 3.0).abs() < 1e-6 && (c[1] - 2.0 / 3.0).abs() < 1e-6 && (c[2] - 2.0 / 3.0).abs() < 1e-6);
+        assert!(
+            (c[0] - 1.0 / 3.0).abs() < 1e-6
+                && (c[1] - 2.0 / 3.0).abs() < 1e-6
+                && (c[2] - 2.0 / 3.0).abs() < 1e-6
+        );
         // Variance of t over -10..=10 is 110/3 (n-normalised: sum t²/21 = 770/21).
-        assert!((pca.variances[0] - 770.0 / 21.0).abs() < 1e-6, "{}", pca.variances[0]);
+        assert!(
+            (pca.variances[0] - 770.0 / 21.0).abs() < 1e-6,
+            "{}",
+            pca.variances[0]
+        );
         assert!(pca.explained_ratio() > 0.999_999);
         let p = pca.project(&[1.0 / 3.0, 2.0 / 3.0 + 5.0, 2.0 / 3.0]);
         assert!((p[0] - 1.0).abs() < 1e-6, "{p:?}");

@@ -67,11 +67,19 @@ impl ObjectParams {
 }
 
 fn uniform(rng: &mut impl Rng, r: [f32; 2]) -> f32 {
-    if r[1] > r[0] { rng.random_range(r[0]..=r[1]) } else { r[0] }
+    if r[1] > r[0] {
+        rng.random_range(r[0]..=r[1])
+    } else {
+        r[0]
+    }
 }
 
 fn symmetric(rng: &mut impl Rng, half_width: f32) -> f32 {
-    if half_width > 0.0 { rng.random_range(-half_width..=half_width) } else { 0.0 }
+    if half_width > 0.0 {
+        rng.random_range(-half_width..=half_width)
+    } else {
+        0.0
+    }
 }
 
 /// Draws one instance's parameters: mass, each principal inertia, friction multiplier and scale uniformly in their
@@ -85,7 +93,8 @@ pub fn sample_randomization(cfg: &RandomizationConfig, rng: &mut impl Rng) -> Ob
     let position_offset = [0; 3].map(|_| symmetric(rng, cfg.position_noise));
     let (u0, u1): (f32, f32) = (rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0));
     let rotation = if cfg.random_orientation {
-        Rotation::from_rotation_x(u0 * std::f32::consts::PI) * Rotation::from_rotation_y(u1 * std::f32::consts::PI)
+        Rotation::from_rotation_x(u0 * std::f32::consts::PI)
+            * Rotation::from_rotation_y(u1 * std::f32::consts::PI)
     } else {
         Rotation::IDENTITY
     };
@@ -140,7 +149,10 @@ pub fn sample_disturbance(cfg: &DisturbanceConfig, rng: &mut impl Rng) -> Observ
     }
     let deg = |d: f32| d.to_radians();
     let mut axes = |m: f32| [0; 3].map(|_| symmetric(rng, m));
-    let hand_rotation = [axes(deg(cfg.hand_rotation_deg)), axes(deg(cfg.hand_rotation_deg))];
+    let hand_rotation = [
+        axes(deg(cfg.hand_rotation_deg)),
+        axes(deg(cfg.hand_rotation_deg)),
+    ];
     let object_position = axes(cfg.object_position_m);
     let object_rotation = axes(deg(cfg.object_orientation_deg));
     let goal_rotation = axes(deg(cfg.goal_orientation_deg));
@@ -165,17 +177,38 @@ mod tests {
     #[test]
     fn disturbance_respects_magnitudes_and_switch() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        assert_eq!(sample_disturbance(&DisturbanceConfig::default(), &mut rng), ObservationDisturbance::NONE);
-        let cfg = DisturbanceConfig { enabled: true, ..Default::default() };
+        assert_eq!(
+            sample_disturbance(&DisturbanceConfig::default(), &mut rng),
+            ObservationDisturbance::NONE
+        );
+        let cfg = DisturbanceConfig {
+            enabled: true,
+            ..Default::default()
+        };
         let mut max_obj_rot = 0.0_f32;
         for _ in 0..500 {
             let d = sample_disturbance(&cfg, &mut rng);
-            assert!(d.hand_rotation.iter().flatten().all(|a| a.abs() <= 5f32.to_radians() + 1e-6));
-            assert!(d.object_position.iter().all(|x| x.abs() <= 0.05) && d.hand_distance.abs() <= 0.05);
-            assert!(d.object_velocity_scale.iter().all(|s| (0.8..=1.2).contains(s)));
-            max_obj_rot = max_obj_rot.max(d.object_rotation.iter().fold(0.0, |m, a| m.max(a.abs())));
+            assert!(
+                d.hand_rotation
+                    .iter()
+                    .flatten()
+                    .all(|a| a.abs() <= 5f32.to_radians() + 1e-6)
+            );
+            assert!(
+                d.object_position.iter().all(|x| x.abs() <= 0.05) && d.hand_distance.abs() <= 0.05
+            );
+            assert!(
+                d.object_velocity_scale
+                    .iter()
+                    .all(|s| (0.8..=1.2).contains(s))
+            );
+            max_obj_rot =
+                max_obj_rot.max(d.object_rotation.iter().fold(0.0, |m, a| m.max(a.abs())));
         }
-        assert!(max_obj_rot > 0.3 && max_obj_rot <= 20f32.to_radians() + 1e-6, "{max_obj_rot}");
+        assert!(
+            max_obj_rot > 0.3 && max_obj_rot <= 20f32.to_radians() + 1e-6,
+            "{max_obj_rot}"
+        );
     }
 
     #[test]
@@ -184,7 +217,13 @@ mod tests {
         let p = sample_randomization(&RandomizationConfig::default(), &mut rng);
         let n: f32 = p.orientation.iter().map(|x| x * x).sum();
         assert!((n - 1.0).abs() < 1e-5);
-        let fixed = RandomizationConfig { random_orientation: false, ..Default::default() };
-        assert_eq!(sample_randomization(&fixed, &mut rng).orientation, [0.0, 0.0, 0.0, 1.0]);
+        let fixed = RandomizationConfig {
+            random_orientation: false,
+            ..Default::default()
+        };
+        assert_eq!(
+            sample_randomization(&fixed, &mut rng).orientation,
+            [0.0, 0.0, 0.0, 1.0]
+        );
     }
 }

@@ -45,14 +45,29 @@ pub struct ObjectSpec {
     pub extents_mm: [f32; 3],
 }
 
-const fn spec(name: &'static str, model: &'static str, default_split: Split, extents_mm: [f32; 3]) -> ObjectSpec {
-    ObjectSpec { name, model, default_split, extents_mm }
+const fn spec(
+    name: &'static str,
+    model: &'static str,
+    default_split: Split,
+    extents_mm: [f32; 3],
+) -> ObjectSpec {
+    ObjectSpec {
+        name,
+        model,
+        default_split,
+        extents_mm,
+    }
 }
 
 /// All 20 objects, training objects first, in the order of the issue.
 pub const OBJECT_SPECS: [ObjectSpec; 20] = [
     spec("apple", "plastic_apple", Split::Train, [77.0, 77.0, 73.0]),
-    spec("banana", "plastic_banana", Split::Train, [197.0, 75.0, 37.0]),
+    spec(
+        "banana",
+        "plastic_banana",
+        Split::Train,
+        [197.0, 75.0, 37.0],
+    ),
     spec("poker", "poker_1", Split::Train, [92.0, 61.0, 22.0]),
     spec("pear", "plastic_pear", Split::Train, [67.0, 100.0, 66.0]),
     spec("peach", "plastic_peach", Split::Train, [63.0, 64.0, 59.0]),
@@ -64,13 +79,23 @@ pub const OBJECT_SPECS: [ObjectSpec; 20] = [
     spec("scissors", "scissors", Split::Test, [97.0, 202.0, 16.0]),
     spec("washer", "blue_moon", Split::Test, [96.0, 57.0, 252.0]),
     spec("bowl", "bowl", Split::Test, [162.0, 161.0, 56.0]),
-    spec("strawberry", "plastic_strawberry", Split::Test, [46.0, 46.0, 46.0]),
+    spec(
+        "strawberry",
+        "plastic_strawberry",
+        Split::Test,
+        [46.0, 46.0, 46.0],
+    ),
     spec("lemon", "plastic_lemon", Split::Test, [61.0, 59.0, 54.0]),
     spec("orange", "plastic_orange", Split::Test, [66.0, 68.0, 66.0]),
     spec("cup", "blue_cup", Split::Test, [107.0, 82.0, 68.0]),
     spec("plate", "blue_plate", Split::Test, [186.0, 186.0, 26.0]),
     spec("fork", "fork", Split::Test, [198.0, 28.0, 16.0]),
-    spec("remote", "remote_controller_1", Split::Test, [158.0, 50.0, 23.0]),
+    spec(
+        "remote",
+        "remote_controller_1",
+        Split::Test,
+        [158.0, 50.0, 23.0],
+    ),
 ];
 
 /// The row of the object called `name`, if it is one of the 20.
@@ -80,10 +105,18 @@ pub fn find_spec(name: &str) -> Option<&'static ObjectSpec> {
 
 /// The 20 paper names, comma-separated (for error messages).
 pub fn known_names() -> String {
-    OBJECT_SPECS.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
+    OBJECT_SPECS
+        .iter()
+        .map(|s| s.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Paper names of the default split's objects, in table order.
 pub fn default_names(split: Split) -> Vec<String> {
-    OBJECT_SPECS.iter().filter(|s| s.default_split == split).map(|s| s.name.to_string()).collect()
+    OBJECT_SPECS
+        .iter()
+        .filter(|s| s.default_split == split)
+        .map(|s| s.name.to_string())
+        .collect()
 }

@@ -1,0 +1,270 @@
+//! Proximal Policy Optimization (Schulman et al. 2017) with a clipped surrogate, GAE through the
+//! [`ltc_core::AdvantageEstimator`] trait, running observation normalisation, global gradient-norm clipping and a
+//! fixed or KL-adaptive learning rate. The runner owns the loop; this module owns the update.
+
+mod config;
+mod loss;
+mod policy;
+mod update;
+
+pub use config::{LrSchedule, PpoConfig};
+pub use loss::{adapt_lr, approx_kl, clipped_surrogate_loss, value_loss};
+pub use policy::{ActorCritic, HALF_LN_2PI};
+pub(crate) use update::estimator_params;
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::optim::AdamConfig;
+use burn::tensor::Device;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use ltc_core::{
+    ActMode, AdvantageEstimator, Agent, CoreError, CoreResult, EnvSpec, RolloutBuffer,
+    RunningMeanStd, SeedStream, StepRows, Transition, UpdateStats, rng_for,
+};
+
+use crate::checkpoint::{load_module, save_module};
+use crate::nn::{cpu_device, from_rows, to_vec, train_device};
+
+/// What the last exploring `act` produced, kept until `observe`.
+struct Pending {
+    norm_obs: Vec<f32>,
+    log_probs: Vec<f32>,
+    values: Vec<f32>,
+}
+
+/// Training state saved beside the weights.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct AgentState {
+    obs_rms: RunningMeanStd,
+    lr: f64,
+    updates: u64,
+}
+
+/// A PPO agent for `num_envs` parallel environments.
+pub struct PpoAgent {
+    cfg: PpoConfig,
+    obs_dim: usize,
+    act_dim: usize,
+    act_low: Vec<f32>,
+    act_high: Vec<f32>,
+    model: Option<ActorCritic>,
+    infer: ActorCritic,
+    optim: burn::optim::ModuleOptimizer,
+    lr: f64,
+    updates: u64,
+    estimator: Box<dyn AdvantageEstimator>,
+    buffer: RolloutBuffer,
+    obs_rms: RunningMeanStd,
+    act_rng: SeedStream,
+    shuffle_rng: SeedStream,
+    pending: Option<Pending>,
+    train_dev: Device,
+    cpu_dev: Device,
+    scratch: Vec<f32>,
+}
+
+impl PpoAgent {
+    /// A new agent; every random stream derives from `seed`.
+    pub fn new(
+        cfg: PpoConfig,
+        spec: &EnvSpec,
+        num_envs: usize,
+        estimator: Box<dyn AdvantageEstimator>,
+        seed: u64,
+    ) -> Self {
+        let (train_dev, cpu_dev) = (train_device(), cpu_device());
+        let mut init_rng = rng_for(seed, "init", 0);
+        let model = ActorCritic::new(&cfg, spec.obs_dim, spec.act_dim, &mut init_rng, &train_dev);
+        let infer = model.valid();
+        Self {
+            lr: cfg.learning_rate,
+            buffer: RolloutBuffer::new(cfg.num_steps, num_envs, spec.obs_dim, spec.act_dim),
+            obs_rms: RunningMeanStd::new(spec.obs_dim),
+            obs_dim: spec.obs_dim,
+            act_dim: spec.act_dim,
+            act_low: spec.act_low.clone(),
+            act_high: spec.act_high.clone(),
+            model: Some(model),
+            infer,
+            optim: AdamConfig::new().with_epsilon(1e-8).init(),
+            updates: 0,
+            estimator,
+            act_rng: rng_for(seed, "policy", 0),
+            shuffle_rng: rng_for(seed, "minibatch", 0),
+            pending: None,
+            train_dev,
+            cpu_dev,
+            scratch: Vec::new(),
+            cfg,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PpoConfig {
+        &self.cfg
+    }
+
+    /// The current learning rate.
+    pub fn lr(&self) -> f64 {
+        self.lr
+    }
+
+    fn normalized(&mut self, obs: &[f32]) -> Vec<f32> {
+        if self.cfg.normalize_obs {
+            self.obs_rms
+                .normalize_into(obs, self.cfg.obs_clip, &mut self.scratch);
+            self.scratch.clone()
+        } else {
+            obs.to_vec()
+        }
+    }
+
+    fn values_of(&self, norm_obs: &[f32]) -> CoreResult<Vec<f32>> {
+        let n = norm_obs.len() / self.obs_dim;
+        to_vec(
+            self.infer
+                .value(from_rows(norm_obs, n, self.obs_dim, &self.cpu_dev)),
+        )
+    }
+
+    fn log_std(&self) -> CoreResult<Vec<f32>> {
+        to_vec(self.infer.log_std.val())
+    }
+}
+
+impl Agent for PpoAgent {
+    fn name(&self) -> &str {
+        "ppo"
+    }
+
+    fn act(&mut self, obs: &[f32], mode: ActMode) -> CoreResult<Vec<f32>> {
+        let n = obs.len() / self.obs_dim;
+        let norm = self.normalized(obs);
+        let mean = to_vec(self.infer.actor.forward(from_rows(
+            &norm,
+            n,
+            self.obs_dim,
+            &self.cpu_dev,
+        )))?;
+        if mode == ActMode::Deterministic {
+            return Ok(mean);
+        }
+        let log_std = self.log_std()?;
+        let mut actions = Vec::with_capacity(mean.len());
+        let mut log_probs = Vec::with_capacity(n);
+        for row in mean.chunks(self.act_dim) {
+            let mut lp = 0.0f32;
+            for (&mu, &ls) in row.iter().zip(&log_std) {
+                let eps: f32 = StandardNormal.sample(&mut self.act_rng);
+                actions.push(mu + ls.exp() * eps);
+                lp += -0.5 * eps * eps - ls - HALF_LN_2PI;
+            }
+            log_probs.push(lp);
+        }
+        let values = self.values_of(&norm)?;
+        self.pending = Some(Pending {
+            norm_obs: norm,
+            log_probs,
+            values,
+        });
+        Ok(actions)
+    }
+
+    fn observe(&mut self, t: &Transition<'_>) -> CoreResult<()> {
+        let p = self
+            .pending
+            .take()
+            .ok_or_else(|| CoreError::Agent("observe() without a preceding act()".into()))?;
+        self.buffer.push(StepRows {
+            obs: &p.norm_obs,
+            actions: t.actions,
+            log_probs: &p.log_probs,
+            values: &p.values,
+            rewards: t.rewards,
+            terminated: t.terminated,
+            truncated: t.truncated,
+        })?;
+        let d = self.obs_dim;
+        let full = self.buffer.is_full();
+        // Bootstrap values: the true final observation of truncated episodes, and the next observation of every
+        // still-running environment when the rollout is complete.
+        for e in 0..self.buffer.num_envs {
+            let row = if t.truncated[e] && !t.terminated[e] {
+                Some(&t.final_obs[e * d..(e + 1) * d])
+            } else if full && !t.terminated[e] {
+                Some(&t.next_obs[e * d..(e + 1) * d])
+            } else {
+                None
+            };
+            if let Some(row) = row {
+                let norm = self.normalized(row);
+                let v = self.values_of(&norm)?;
+                self.buffer.set_next_value(e, v[0]);
+            }
+        }
+        if self.cfg.normalize_obs {
+            self.obs_rms.update(t.obs);
+        }
+        Ok(())
+    }
+
+    fn ready(&self) -> bool {
+        self.buffer.is_full()
+    }
+
+    fn update(&mut self) -> CoreResult<UpdateStats> {
+        let stats = update::ppo_update(self)?;
+        self.buffer.clear();
+        self.updates += 1;
+        Ok(stats)
+    }
+
+    fn save(&self, dir: &Path) -> CoreResult<()> {
+        let model = self
+            .model
+            .as_ref()
+            .ok_or_else(|| CoreError::Agent("model missing".into()))?;
+        save_module(model, &dir.join("model.safetensors"))?;
+        let state = AgentState {
+            obs_rms: self.obs_rms.clone(),
+            lr: self.lr,
+            updates: self.updates,
+        };
+        crate::checkpoint::save_json(&dir.join("agent.json"), &state)
+    }
+
+    fn load(&mut self, dir: &Path) -> CoreResult<()> {
+        let model = self
+            .model
+            .take()
+            .ok_or_else(|| CoreError::Agent("model missing".into()))?;
+        let model = load_module(model, &dir.join("model.safetensors"))?;
+        self.infer = model.valid();
+        self.model = Some(model);
+        let state: AgentState = crate::checkpoint::load_json(&dir.join("agent.json"))?;
+        if state.obs_rms.dim() != self.obs_dim {
+            return Err(CoreError::Checkpoint {
+                path: dir.join("agent.json"),
+                message: format!(
+                    "observation dimension {} does not match {}",
+                    state.obs_rms.dim(),
+                    self.obs_dim
+                ),
+            });
+        }
+        self.obs_rms = state.obs_rms;
+        self.lr = state.lr;
+        self.updates = state.updates;
+        Ok(())
+    }
+}
+
+impl PpoAgent {
+    /// Action bounds of the environment (for agents that squash or clip).
+    pub fn action_bounds(&self) -> (&[f32], &[f32]) {
+        (&self.act_low, &self.act_high)
+    }
+}

@@ -1,0 +1,202 @@
+//! The command line end to end: validation exit codes, the smoke run's outputs, and same-seed determinism.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ltc-bench"));
+    c.current_dir(workspace());
+    c.env("RUST_LOG", "warn");
+    c
+}
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ltc-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run ltc-bench")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
+    for cfg in ["configs/pendulum_ppo.toml", "configs/smoke.toml"] {
+        let o = run(&["validate", cfg]);
+        assert_eq!(o.status.code(), Some(0), "{cfg}: {}", text(&o));
+        assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "ok");
+    }
+    let dir = tmp("typo");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[algo.ppo]\nclip_epss = 0.1\n").expect("write");
+    let o = run(&["validate", bad.to_str().expect("path")]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let msg = text(&o);
+    assert!(
+        msg.contains("bad.toml") && msg.contains("algo.ppo.clip_epss") && msg.contains("clip_eps"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn invalid_run_writes_nothing_and_exits_2() {
+    let out = tmp("invalid");
+    let o = run(&[
+        "run",
+        "configs/smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+        "--set",
+        "train.num_envs=0",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("train.num_envs"));
+    assert!(
+        !out.exists(),
+        "an invalid config must not create the results folder"
+    );
+    let o = run(&["run", "configs/does_not_exist.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+fn metrics_without_wall_clock(path: &Path) -> Vec<Vec<String>> {
+    let mut rd = csv::Reader::from_path(path).expect("metrics.csv");
+    let h: Vec<String> = rd
+        .headers()
+        .expect("header")
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let keep: Vec<usize> = (0..h.len())
+        .filter(|&i| h[i] != "wall_s" && h[i] != "env_steps_per_s")
+        .collect();
+    let mut rows = vec![keep.iter().map(|&i| h[i].clone()).collect()];
+    for r in rd.records() {
+        let r = r.expect("row");
+        rows.push(keep.iter().map(|&i| r[i].to_owned()).collect());
+    }
+    rows
+}
+
+#[test]
+fn smoke_run_writes_results_and_is_deterministic() {
+    let (a, b) = (tmp("smoke-a"), tmp("smoke-b"));
+    for out in [&a, &b] {
+        let o = run(&[
+            "run",
+            "configs/smoke.toml",
+            "--out",
+            out.to_str().expect("path"),
+            "--set",
+            "train.resume=false",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+    let run_a = a.join("smoke/seed_0");
+    for f in [
+        "config.resolved.toml",
+        "metrics.csv",
+        "manifest.json",
+        "learning_curve.png",
+        "checkpoint/model.safetensors",
+    ] {
+        assert!(run_a.join(f).exists(), "missing {f}");
+    }
+    assert!(a.join("smoke/summary.csv").exists());
+    let header = metrics_without_wall_clock(&run_a.join("metrics.csv"));
+    for col in [
+        "step",
+        "episodes",
+        "return_mean",
+        "return_std",
+        "eval_return_mean",
+        "policy_loss",
+        "value_loss",
+        "entropy",
+        "lr",
+    ] {
+        assert!(
+            header[0].iter().any(|h| h == col),
+            "metrics.csv lacks {col}: {:?}",
+            header[0]
+        );
+    }
+    assert_eq!(
+        header.len(),
+        1 + 4,
+        "2048 steps logged every 512 give 4 rows"
+    );
+    assert_eq!(
+        header,
+        metrics_without_wall_clock(&b.join("smoke/seed_0/metrics.csv"))
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_a.join("manifest.json")).expect("manifest"))
+            .expect("json");
+    assert_eq!(manifest["seed"], 0);
+    assert!(
+        manifest["git_revision"]
+            .as_str()
+            .is_some_and(|s| !s.is_empty())
+    );
+    assert!(manifest["wall_s"].as_f64().is_some_and(|w| w > 0.0));
+    let resolved = std::fs::read_to_string(run_a.join("config.resolved.toml")).expect("resolved");
+    assert!(
+        resolved.contains("clip_eps"),
+        "the resolved config lists defaults too"
+    );
+}
+
+#[test]
+fn resume_continues_from_checkpoint() {
+    let out = tmp("resume");
+    let o = run(&[
+        "run",
+        "configs/smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+        "--set",
+        "train.total_env_steps=1024",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = run(&[
+        "run",
+        "configs/smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let manifest: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(out.join("smoke/seed_0/manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    assert_eq!(manifest["resumed_from_step"], 1024);
+    let rows = metrics_without_wall_clock(&out.join("smoke/seed_0/metrics.csv"));
+    let steps: Vec<&str> = rows[1..].iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(steps, ["512", "1024", "1536", "2048"]);
+}
+
+#[test]
+fn list_names_env_algorithm_and_estimator() {
+    let o = run(&["list"]);
+    assert_eq!(o.status.code(), Some(0));
+    let t = text(&o);
+    assert!(
+        t.contains("pendulum") && t.contains("ppo") && t.contains("gae"),
+        "{t}"
+    );
+}

@@ -1,0 +1,69 @@
+//! Building catch envs from configs, with the hand model and the object catalog loaded once per process and
+//! shared by every env built from the same `[env.hand]` file and `[env.objects]` table.
+
+use std::sync::{Arc, Mutex};
+
+use crate::hand::{HandConfig, HandModel};
+use crate::objects::{ObjectCatalog, ObjectsConfig, assign_blocks};
+
+use super::config::CatchConfig;
+use super::env::CatchEnv;
+use super::error::{CatchError, CatchResult};
+
+type Cached = (
+    Option<std::path::PathBuf>,
+    ObjectsConfig,
+    Arc<HandModel>,
+    Arc<ObjectCatalog>,
+);
+
+static CACHE: Mutex<Option<Cached>> = Mutex::new(None);
+
+/// The hand model of `hand` and the catalog of `objects`, loaded on first use and cached (one entry: the last
+/// configuration asked for).
+pub fn shared_assets(
+    hand: &HandConfig,
+    objects: &ObjectsConfig,
+) -> CatchResult<(Arc<HandModel>, Arc<ObjectCatalog>)> {
+    let mut guard = CACHE.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((file, obj, m, c)) = guard.as_ref()
+        && *file == hand.hand_file
+        && obj == objects
+    {
+        return Ok((m.clone(), c.clone()));
+    }
+    let model = Arc::new(HandModel::load(hand.hand_file.as_deref())?);
+    let catalog = Arc::new(ObjectCatalog::load(objects)?);
+    *guard = Some((
+        hand.hand_file.clone(),
+        objects.clone(),
+        model.clone(),
+        catalog.clone(),
+    ));
+    Ok((model, catalog))
+}
+
+/// The catalog index of the object env `index` of `count` gets: contiguous balanced blocks over the selected
+/// objects (`objects.split`, `objects.only`), so env `e` gets selected object `⌊e·n / count⌋`.
+pub fn object_for_env(catalog: &ObjectCatalog, index: usize, count: usize) -> CatchResult<usize> {
+    let blocks = assign_blocks(catalog.selected(), count.max(index + 1));
+    blocks
+        .get(index)
+        .copied()
+        .ok_or_else(|| CatchError::Input("the object selection is empty".into()))
+}
+
+/// Builds env `index` of `count` for `cfg`: shared hand model and catalog, object by [`object_for_env`], initial
+/// seed `index` (reseed with `Env::reset(Some(seed))`).
+pub fn build_catch_env(
+    cfg: &CatchConfig,
+    hand: &HandConfig,
+    objects: &ObjectsConfig,
+    index: usize,
+    count: usize,
+) -> CatchResult<CatchEnv> {
+    let (model, catalog) = shared_assets(hand, objects)?;
+    let k = object_for_env(&catalog, index, count)?;
+    let object = &catalog.objects()[k];
+    CatchEnv::new(cfg, &model, hand, object, objects, index as u64)
+}

@@ -1,0 +1,320 @@
+//! `[env.catch]`: the task and every constant of the throw-catch environment. Per-task constants (poses, k,
+//! dist_scale, force scales, reset thresholds) come from the task table ([`Task::params`]); an `Option` key here
+//! overrides the task's value when set.
+
+use ltc_core::{ConfigError, check_positive, check_range};
+use serde::{Deserialize, Serialize};
+
+use super::task::{Task, TaskParams};
+
+/// How the step and the physics are integrated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsConfig {
+    /// Physics steps per 1/60 s control step. Default 2 (two 1/120 s steps, as Bi-DexHands): the thrown object's
+    /// flight is the task, and semi-implicit Euler drops a falling body `g·dt·t/2` too far (1.7 % of the fall after
+    /// 1 s at 1/60 s, 0.8 % at 1/120 s; `tests/catch_physics.rs`). 1 is about twice as fast.
+    pub substeps: usize,
+    /// rapier `num_solver_iterations`. Default 1 (rapier-notes: joint tracking as with 4).
+    pub num_solver_iterations: usize,
+    /// rapier `num_internal_pgs_iterations`. Default 4.
+    pub num_internal_pgs_iterations: usize,
+    /// Continuous collision detection on the object. Default true.
+    pub object_ccd: bool,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            substeps: 2,
+            num_solver_iterations: 1,
+            num_internal_pgs_iterations: 4,
+            object_ccd: true,
+        }
+    }
+}
+
+/// Reward constants (see `catch::reward`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// Exponent coefficient k; unset: the task's (0.1 for overarm, under2overarm, overarmout45; 0.2 otherwise).
+    pub k: Option<f32>,
+    /// Distance scale; unset: the task's (20 for tasks with a vertical thrower, 50 otherwise; see `catch::task`).
+    pub dist_scale: Option<f32>,
+    /// Weight w of the action penalty `w·Σa²` over all 52 actions. Default 0: the authors' code computes the
+    /// Bi-DexHands penalty (yaml 0.0002) but never adds it.
+    pub action_penalty: f32,
+    /// Success bonus c1 added on a step with object–goal distance ≤ the bonus tolerance. Default 250
+    /// (Bi-DexHands `reachGoalBonus`; the DexCatch value is unknown).
+    pub success_bonus: f32,
+    /// Bonus tolerance in m; unset: the task's (never, except overarmout45: 0.01). A negative value disables it.
+    pub bonus_tolerance: Option<f32>,
+    /// Fall penalty c2 subtracted on the step a reset rule fires. Default 0 (Bi-DexHands `fallPenalty`).
+    pub fall_penalty: f32,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            k: None,
+            dist_scale: None,
+            action_penalty: 0.0,
+            success_bonus: 250.0,
+            bonus_tolerance: None,
+            fall_penalty: 0.0,
+        }
+    }
+}
+
+/// Which success definition fills `StepInfo::success` (the other one is reported as a scalar).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SuccessMetric {
+    /// Episode return so far ≥ the task's threshold (the paper's metric).
+    #[default]
+    Return,
+    /// Current object–goal distance < `distance_tolerance` (so, on the last step: the final distance).
+    Distance,
+}
+
+/// Episode success.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SuccessConfig {
+    /// Which definition goes into `StepInfo::success`. Default `return`.
+    pub metric: SuccessMetric,
+    /// Return threshold; unset: the task's (15; 20 for under2overarm, as the paper).
+    pub return_threshold: Option<f32>,
+    /// Distance tolerance in m. Default 0.03 (Bi-DexHands' success flag).
+    pub distance_tolerance: f32,
+}
+
+impl Default for SuccessConfig {
+    fn default() -> Self {
+        Self {
+            metric: SuccessMetric::Return,
+            return_threshold: None,
+            distance_tolerance: 0.03,
+        }
+    }
+}
+
+/// Base force/torque scales (§3b); unset: the task's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActionConfig {
+    /// `F = a · dt · transition_scale · 1e5` N; unset: the task's (0.05 palm-up, 0.1 vertical, 0.5 abreast thrower).
+    pub transition_scale: Option<f32>,
+    /// `τ = a · dt · orientation_scale · 1e3` N·m; unset: the task's (0.5, 2, 1 likewise).
+    pub orientation_scale: Option<f32>,
+}
+
+/// Overrides of the task's reset thresholds (§7.3); unset keys keep the task's rule. Distances in m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ResetConfig {
+    /// Object floor: reset when z ≤ this.
+    pub z_min: Option<f32>,
+    /// Object ceiling: reset when z ≥ this (enables the rule where the task has none).
+    pub z_max: Option<f32>,
+    /// Reset when |x_obj − x_goal| ≥ this.
+    pub dx_max: Option<f32>,
+    /// Largest drift of the thrower's watched point (only where the task has a thrower rule).
+    pub thrower_drift: Option<f32>,
+    /// Largest drift of the catcher's watched point (only where the task has a catcher rule).
+    pub catcher_drift: Option<f32>,
+}
+
+/// Start-state randomization owned by the task (object physics and start noise live in `[env.objects]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CatchRandomization {
+    /// Draw a fresh goal orientation `Rx(u0·π)·Ry(u1·π)` at each reset (§2.6). Default true.
+    pub random_goal_orientation: bool,
+    /// Hand joint reset noise (Bi-DexHands `resetDofPosRandomInterval`): q = noise · (lower + (upper − lower)·u),
+    /// u ~ U(−1, 1), the same draw for both hands. Default 0 (CatchOver2Underarm/CatchAbreast; Underarm used 0.2).
+    pub dof_reset_noise: f32,
+}
+
+impl Default for CatchRandomization {
+    fn default() -> Self {
+        Self {
+            random_goal_orientation: true,
+            dof_reset_noise: 0.0,
+        }
+    }
+}
+
+/// `[env.catch]`: one throw-catch task and its constants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CatchConfig {
+    /// The task; normally set from `env.id` by the registry. Default `underarm`.
+    pub task: Task,
+    /// Episode length in control steps (1/60 s each); the episode is truncated after it. Default 100 (DexCatch).
+    pub episode_length: usize,
+    /// Append the object's 2-D shape feature (424 values); false gives the 422-value Bi-DexHands observation
+    /// (ablation d). Default true.
+    pub shape_feature: bool,
+    /// Physics integration.
+    pub physics: PhysicsConfig,
+    /// Reward constants.
+    pub reward: RewardConfig,
+    /// Success definition.
+    pub success: SuccessConfig,
+    /// Base force/torque scales.
+    pub action: ActionConfig,
+    /// Reset-threshold overrides.
+    pub reset: ResetConfig,
+    /// Goal orientation and hand joint randomization.
+    pub randomization: CatchRandomization,
+}
+
+impl Default for CatchConfig {
+    fn default() -> Self {
+        Self {
+            task: Task::default(),
+            episode_length: 100,
+            shape_feature: true,
+            physics: PhysicsConfig::default(),
+            reward: RewardConfig::default(),
+            success: SuccessConfig::default(),
+            action: ActionConfig::default(),
+            reset: ResetConfig::default(),
+            randomization: CatchRandomization::default(),
+        }
+    }
+}
+
+fn check_opt(key: &str, v: Option<f32>, lo: f32, hi: f32) -> Result<(), ConfigError> {
+    match v {
+        Some(x) if !x.is_finite() => Err(ConfigError::new(
+            key,
+            format!("is {x}; allowed: a finite number"),
+        )),
+        Some(x) => check_range(key, x, lo, hi),
+        None => Ok(()),
+    }
+}
+
+fn check_finite(key: &str, x: f32, lo: f32, hi: f32) -> Result<(), ConfigError> {
+    if x.is_finite() {
+        check_range(key, x, lo, hi)
+    } else {
+        Err(ConfigError::new(key, format!("is {x}; allowed: finite")))
+    }
+}
+
+impl CatchConfig {
+    /// A default config for `task`.
+    pub fn for_task(task: Task) -> Self {
+        Self {
+            task,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every value; errors name the key (`env.catch.…`) and the allowed values.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("env.catch.episode_length", self.episode_length, 1, 100_000)?;
+        check_range("env.catch.physics.substeps", self.physics.substeps, 1, 64)?;
+        check_range(
+            "env.catch.physics.num_solver_iterations",
+            self.physics.num_solver_iterations,
+            1,
+            64,
+        )?;
+        check_range(
+            "env.catch.physics.num_internal_pgs_iterations",
+            self.physics.num_internal_pgs_iterations,
+            1,
+            64,
+        )?;
+        let r = &self.reward;
+        check_opt("env.catch.reward.k", r.k, 0.0, 100.0)?;
+        check_opt("env.catch.reward.dist_scale", r.dist_scale, 0.0, 1000.0)?;
+        check_finite(
+            "env.catch.reward.action_penalty",
+            r.action_penalty,
+            0.0,
+            100.0,
+        )?;
+        check_finite("env.catch.reward.success_bonus", r.success_bonus, -1e6, 1e6)?;
+        check_opt(
+            "env.catch.reward.bonus_tolerance",
+            r.bonus_tolerance,
+            -1.0,
+            10.0,
+        )?;
+        check_finite("env.catch.reward.fall_penalty", r.fall_penalty, -1e6, 1e6)?;
+        check_opt(
+            "env.catch.success.return_threshold",
+            self.success.return_threshold,
+            -1e9,
+            1e9,
+        )?;
+        check_positive(
+            "env.catch.success.distance_tolerance",
+            self.success.distance_tolerance,
+        )?;
+        check_opt(
+            "env.catch.action.transition_scale",
+            self.action.transition_scale,
+            0.0,
+            100.0,
+        )?;
+        check_opt(
+            "env.catch.action.orientation_scale",
+            self.action.orientation_scale,
+            0.0,
+            100.0,
+        )?;
+        let s = &self.reset;
+        check_opt("env.catch.reset.z_min", s.z_min, -10.0, 10.0)?;
+        check_opt("env.catch.reset.z_max", s.z_max, -10.0, 10.0)?;
+        check_opt("env.catch.reset.dx_max", s.dx_max, 0.0, 10.0)?;
+        check_opt("env.catch.reset.thrower_drift", s.thrower_drift, 0.0, 10.0)?;
+        check_opt("env.catch.reset.catcher_drift", s.catcher_drift, 0.0, 10.0)?;
+        check_finite(
+            "env.catch.randomization.dof_reset_noise",
+            self.randomization.dof_reset_noise,
+            0.0,
+            1.0,
+        )
+    }
+
+    /// The task's parameters with this config's overrides applied.
+    pub fn resolved(&self) -> TaskParams {
+        let mut p = self.task.params();
+        let r = &self.reward;
+        p.reward_k = r.k.unwrap_or(p.reward_k);
+        p.dist_scale = r.dist_scale.unwrap_or(p.dist_scale);
+        if let Some(t) = r.bonus_tolerance {
+            p.bonus_tolerance = (t >= 0.0).then_some(t);
+        }
+        p.return_threshold = self.success.return_threshold.unwrap_or(p.return_threshold);
+        p.transition_scale = self.action.transition_scale.unwrap_or(p.transition_scale);
+        p.orientation_scale = self.action.orientation_scale.unwrap_or(p.orientation_scale);
+        let s = &self.reset;
+        p.reset.z_min = s.z_min.unwrap_or(p.reset.z_min);
+        p.reset.z_max = s.z_max.or(p.reset.z_max);
+        p.reset.dx_max = s.dx_max.or(p.reset.dx_max);
+        if let (Some(d), Some(rule)) = (s.thrower_drift, p.reset.thrower_drift.as_mut()) {
+            rule.max_dist = d;
+        }
+        if let (Some(d), Some(rule)) = (s.catcher_drift, p.reset.catcher_drift.as_mut()) {
+            rule.max_dist = d;
+        }
+        p
+    }
+
+    /// Observation dimension: 424, or 422 without the shape feature.
+    pub fn obs_dim(&self) -> usize {
+        if self.shape_feature {
+            super::obs::OBS_DIM
+        } else {
+            super::obs::BASE_OBS
+        }
+    }
+}

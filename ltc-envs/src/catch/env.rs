@@ -1,0 +1,488 @@
+//! The throw-catch environment: one rapier world per env with two Shadow-style hands (free, force-driven bases),
+//! the object, a ground plane at z = 0, and a goal pose (a marker only: no body, no collisions). 60 Hz control,
+//! `physics.substeps` physics steps per control step. Reset puts bodies back; the world is never rebuilt.
+
+use ltc_core::{Env, EnvSpec, SeedStream, StepInfo, StepOutcome};
+use rand::{RngExt, SeedableRng};
+use rapier3d::dynamics::{RigidBodyBuilder, RigidBodyHandle};
+use rapier3d::geometry::{
+    ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode,
+};
+use rapier3d::math::{Pose, Rotation, Vector};
+use rapier3d::pipeline::PhysicsWorld;
+
+use super::config::{CatchConfig, SuccessMetric};
+use super::error::{CatchError, CatchResult};
+use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, layout};
+use super::reset::{ResetState, check_reset};
+use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
+use super::sense::{observe, palm_body};
+use super::task::TaskParams;
+use crate::hand::{BaseMode, Hand, HandConfig, HandModel, NUM_JOINTS, RapierSets};
+use crate::objects::{CatalogObject, ObjectParams, ObjectsConfig, sample_randomization};
+
+/// Control period (s): 60 Hz.
+pub const CONTROL_DT: f32 = 1.0 / 60.0;
+/// Base force per unit action and unit `transition_scale`, before `dt` (§3b): `F = a·dt·s·1e5`.
+pub const FORCE_UNIT: f32 = 1e5;
+/// Base torque per unit action and unit `orientation_scale`, before `dt`: `τ = a·dt·s·1e3`.
+pub const TORQUE_UNIT: f32 = 1e3;
+
+/// Collision groups: hand `i` is in group `i` and collides with everything but itself (no self-contacts); the
+/// object (group 2) and the ground (group 3) collide with everything.
+fn groups(member: u32) -> InteractionGroups {
+    let own = Group::from_bits_truncate(1 << member);
+    let filter = if member < 2 {
+        Group::ALL.difference(own)
+    } else {
+        Group::ALL
+    };
+    InteractionGroups::new(own, filter, InteractionTestMode::And)
+}
+
+/// The object of one env: its catalog entry and the randomization it is drawn with.
+struct ObjectSlot {
+    body: RigidBodyHandle,
+    colliders: Vec<ColliderHandle>,
+    source: CatalogObject,
+    objects: ObjectsConfig,
+    params: ObjectParams,
+}
+
+/// The rapier state right after construction (no step taken yet). Restoring it at every reset makes an episode
+/// independent of the previous ones (rapier keeps warm-start impulses, contact-graph order and island state across
+/// teleports, so without it a reseeded episode does not replay bit-for-bit). A restore clones a few sets; nothing is
+/// parsed or inserted again.
+struct Snapshot {
+    bodies: rapier3d::dynamics::RigidBodySet,
+    colliders: rapier3d::geometry::ColliderSet,
+    impulse_joints: rapier3d::dynamics::ImpulseJointSet,
+    multibody_joints: rapier3d::dynamics::MultibodyJointSet,
+    islands: rapier3d::dynamics::IslandManager,
+    broad_phase: rapier3d::geometry::BroadPhaseBvh,
+    narrow_phase: rapier3d::geometry::NarrowPhase,
+    ccd_solver: rapier3d::dynamics::CCDSolver,
+    object_colliders: Vec<ColliderHandle>,
+}
+
+impl Snapshot {
+    fn take(w: &PhysicsWorld, object_colliders: &[ColliderHandle]) -> Self {
+        Self {
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+            object_colliders: object_colliders.to_vec(),
+        }
+    }
+
+    fn restore(&self, w: &mut PhysicsWorld, object_colliders: &mut Vec<ColliderHandle>) {
+        w.bodies.clone_from(&self.bodies);
+        w.colliders.clone_from(&self.colliders);
+        w.impulse_joints.clone_from(&self.impulse_joints);
+        w.multibody_joints.clone_from(&self.multibody_joints);
+        w.islands.clone_from(&self.islands);
+        w.broad_phase.clone_from(&self.broad_phase);
+        w.narrow_phase.clone_from(&self.narrow_phase);
+        w.ccd_solver.clone_from(&self.ccd_solver);
+        object_colliders.clone_from(&self.object_colliders);
+    }
+}
+
+/// One throw-catch env (any of the eight tasks).
+pub struct CatchEnv {
+    cfg: CatchConfig,
+    params: TaskParams,
+    reward: RewardParams,
+    spec: EnvSpec,
+    pub(super) world: PhysicsWorld,
+    pub(super) hands: [Hand; 2],
+    pub(super) palms: [RigidBodyHandle; 2],
+    object: ObjectSlot,
+    snapshot: Option<Snapshot>,
+    pub(super) dof_limits: [[f32; 2]; NUM_JOINTS],
+    pub(super) goal_rot: Rotation,
+    pub(super) last_actions: [f32; ACT_DIM],
+    rng: SeedStream,
+    steps: usize,
+    episode_return: f64,
+}
+
+impl CatchEnv {
+    /// Builds the world for `cfg.task` with hands from `model` (configured by `hand_cfg`; its base must be free,
+    /// its `solver` is ignored in favour of `cfg.physics`) and the object `object` randomized by `objects`. The env
+    /// is reset with `seed`.
+    pub fn new(
+        cfg: &CatchConfig,
+        model: &HandModel,
+        hand_cfg: &HandConfig,
+        object: &CatalogObject,
+        objects: &ObjectsConfig,
+        seed: u64,
+    ) -> CatchResult<Self> {
+        cfg.validate()?;
+        if hand_cfg.base != BaseMode::Free {
+            return Err(CatchError::Input(
+                "env.hand.base must be `free` for the catch tasks".into(),
+            ));
+        }
+        let params = cfg.resolved();
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        let ip = &mut world.integration_parameters;
+        ip.dt = CONTROL_DT / cfg.physics.substeps as f32;
+        ip.num_solver_iterations = cfg.physics.num_solver_iterations;
+        ip.num_internal_pgs_iterations = cfg.physics.num_internal_pgs_iterations;
+        let ground = RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05));
+        world.insert(
+            ground,
+            ColliderBuilder::cuboid(3.0, 3.0, 0.05).collision_groups(groups(3)),
+        );
+        let h0 = Hand::insert(
+            model,
+            hand_cfg,
+            params.thrower.pose(),
+            groups(0),
+            RapierSets::of(&mut world),
+        )?;
+        let h1 = Hand::insert(
+            model,
+            hand_cfg,
+            params.catcher.pose(),
+            groups(1),
+            RapierSets::of(&mut world),
+        )?;
+        let palms = [
+            palm_body(&h0, &world.bodies, params.thrower.palm())?,
+            palm_body(&h1, &world.bodies, params.catcher.palm())?,
+        ];
+        let dof_limits =
+            <[[f32; 2]; NUM_JOINTS]>::try_from(model.joint_limits()).map_err(|_| {
+                CatchError::Input(format!(
+                    "the hand has {} joints, expected 24",
+                    model.joint_limits().len()
+                ))
+            })?;
+        let body = objects
+            .body_builder()
+            .ccd_enabled(cfg.physics.object_ccd)
+            .pose(Pose::from_translation(params.object_start));
+        let body = world.insert_body(body);
+        let nominal = ObjectParams::nominal(&objects.randomization);
+        let object = ObjectSlot {
+            body,
+            colliders: Vec::new(),
+            source: object.clone(),
+            objects: objects.clone(),
+            params: nominal,
+        };
+        let reward = RewardParams {
+            k: params.reward_k,
+            dist_scale: params.dist_scale,
+            action_penalty: cfg.reward.action_penalty,
+            success_bonus: cfg.reward.success_bonus,
+            bonus_tolerance: params.bonus_tolerance,
+            fall_penalty: cfg.reward.fall_penalty,
+        };
+        let spec = EnvSpec {
+            obs_groups: layout(cfg.shape_feature),
+            ..EnvSpec::symmetric(
+                cfg.task.id(),
+                cfg.obs_dim(),
+                OBS_CLIP,
+                ACT_DIM,
+                1.0,
+                cfg.episode_length,
+            )
+        };
+        let mut env = Self {
+            cfg: cfg.clone(),
+            params,
+            reward,
+            spec,
+            world,
+            hands: [h0, h1],
+            palms,
+            object,
+            snapshot: None,
+            dof_limits,
+            goal_rot: Rotation::IDENTITY,
+            last_actions: [0.0; ACT_DIM],
+            rng: SeedStream::seed_from_u64(seed),
+            steps: 0,
+            episode_return: 0.0,
+        };
+        env.set_object_colliders(nominal);
+        env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
+        let mut obs = vec![0.0; env.spec.obs_dim];
+        env.reset(Some(seed), &mut obs);
+        Ok(env)
+    }
+
+    /// The resolved task parameters (poses, constants, reset rules).
+    pub fn params(&self) -> &TaskParams {
+        &self.params
+    }
+
+    /// The config this env was built from.
+    pub fn config(&self) -> &CatchConfig {
+        &self.cfg
+    }
+
+    /// The rapier world (read-only; for rendering and tests).
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// The two hands (thrower, catcher).
+    pub fn hands(&self) -> &[Hand; 2] {
+        &self.hands
+    }
+
+    /// The object's rigid body.
+    pub fn object_body(&self) -> RigidBodyHandle {
+        self.object.body
+    }
+
+    /// The object's catalog entry.
+    pub fn object(&self) -> &CatalogObject {
+        &self.object.source
+    }
+
+    /// The object parameters drawn at the last reset.
+    pub fn object_params(&self) -> &ObjectParams {
+        &self.object.params
+    }
+
+    /// The goal pose (fixed position of the task, orientation drawn at reset).
+    pub fn goal(&self) -> Pose {
+        Pose::from_parts(self.params.goal, self.goal_rot)
+    }
+
+    /// The object's shape feature as observed (zeros when `shape_feature` is off).
+    pub(super) fn shape_feature(&self) -> [f32; 2] {
+        if self.cfg.shape_feature {
+            self.object.source.feature
+        } else {
+            [0.0; 2]
+        }
+    }
+
+    /// Replaces the object's colliders by those of `params` (mass, inertia, friction, scale).
+    fn set_object_colliders(&mut self, params: ObjectParams) {
+        for h in self.object.colliders.drain(..) {
+            self.world.remove_collider(h);
+        }
+        for c in self.object.source.colliders(&params) {
+            let c = c.collision_groups(groups(2));
+            let h = self.world.insert_collider(c, Some(self.object.body));
+            self.object.colliders.push(h);
+        }
+        self.object.params = params;
+    }
+
+    /// Places the object at `pos` with orientation `rot`, at rest.
+    pub fn place_object(&mut self, pos: Vector, rot: Rotation, linvel: Vector, angvel: Vector) {
+        if let Some(rb) = self.world.bodies.get_mut(self.object.body) {
+            rb.set_position(Pose::from_parts(pos, rot), true);
+            rb.set_linvel(linvel, true);
+            rb.set_angvel(angvel, true);
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+    }
+
+    /// Object position, orientation, linear and angular velocity.
+    pub fn object_state(&self) -> (Vector, Rotation, Vector, Vector) {
+        match self.world.bodies.get(self.object.body) {
+            Some(rb) => (rb.translation(), *rb.rotation(), rb.linvel(), rb.angvel()),
+            None => (Vector::ZERO, Rotation::IDENTITY, Vector::ZERO, Vector::ZERO),
+        }
+    }
+
+    /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`).
+    fn write_obs(&self, obs: &mut [f32], fresh: bool) {
+        if let Err(e) = observe(self, obs, fresh) {
+            tracing::error!(error = %e, "catch env: cannot read the hand state; observation zeroed");
+            obs.fill(0.0);
+        }
+    }
+
+    /// One control step of physics with the already-set actions.
+    fn simulate(&mut self) {
+        for _ in 0..self.cfg.physics.substeps {
+            for h in &self.hands {
+                let _ = h.pre_step(&mut self.world.multibody_joints);
+            }
+            self.world.step();
+        }
+    }
+
+    /// Applies the 52 (clipped) actions: base wrench and joint targets of both hands.
+    fn apply_actions(&mut self, a: &[f32; ACT_DIM]) -> CatchResult<()> {
+        let fs = CONTROL_DT * self.params.transition_scale * FORCE_UNIT;
+        let ts = CONTROL_DT * self.params.orientation_scale * TORQUE_UNIT;
+        for (i, hand) in self.hands.iter_mut().enumerate() {
+            let b = &a[i * HAND_ACTIONS..(i + 1) * HAND_ACTIONS];
+            let force = Vector::new(b[0], b[1], b[2]) * fs;
+            let torque = Vector::new(b[3], b[4], b[5]) * ts;
+            hand.set_base_wrench(&mut self.world.bodies, force, torque)?;
+            hand.set_actions(
+                &b[6..],
+                &mut self.world.bodies,
+                &mut self.world.multibody_joints,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn reset_state(&self) -> CatchResult<ResetState> {
+        let root = |i: usize| {
+            self.hands[i]
+                .base_pose(&self.world.bodies)
+                .map(|p| p.translation)
+        };
+        let palm = |i: usize| {
+            self.world
+                .bodies
+                .get(self.palms[i])
+                .map(|b| b.translation())
+                .unwrap_or(Vector::NAN)
+        };
+        Ok(ResetState {
+            object: self.object_state().0,
+            goal: self.params.goal,
+            roots: [root(0)?, root(1)?],
+            palms: [palm(0), palm(1)],
+        })
+    }
+
+    fn reset_episode(&mut self) -> CatchResult<()> {
+        if let Some(snap) = &self.snapshot {
+            snap.restore(&mut self.world, &mut self.object.colliders);
+        }
+        let r = sample_randomization(&self.object.objects.randomization, &mut self.rng);
+        let (u0, u1): (f32, f32) = (
+            self.rng.random_range(-1.0..=1.0),
+            self.rng.random_range(-1.0..=1.0),
+        );
+        self.goal_rot = if self.cfg.randomization.random_goal_orientation {
+            Rotation::from_rotation_x(u0 * std::f32::consts::PI)
+                * Rotation::from_rotation_y(u1 * std::f32::consts::PI)
+        } else {
+            Rotation::IDENTITY
+        };
+        let noise = self.cfg.randomization.dof_reset_noise;
+        let mut q = [0.0; NUM_JOINTS];
+        for (x, l) in q.iter_mut().zip(&self.dof_limits) {
+            let u: f32 = self.rng.random_range(-1.0..=1.0);
+            *x = noise * (l[0] + (l[1] - l[0]) * u);
+        }
+        let poses = [self.params.thrower.pose(), self.params.catcher.pose()];
+        for (hand, pose) in self.hands.iter_mut().zip(poses) {
+            hand.reset(
+                &q,
+                pose,
+                &mut self.world.bodies,
+                &mut self.world.multibody_joints,
+            )?;
+        }
+        self.set_object_colliders(r);
+        let start = self.params.object_start + Vector::from_array(r.position_offset);
+        self.place_object(start, r.rotation(), Vector::ZERO, Vector::ZERO);
+        self.last_actions = [0.0; ACT_DIM];
+        self.steps = 0;
+        self.episode_return = 0.0;
+        Ok(())
+    }
+
+    fn info(&self, t: &RewardTerms, cause_code: u8) -> StepInfo {
+        let threshold = self.params.return_threshold;
+        let by_return = self.episode_return >= f64::from(threshold);
+        let by_distance = t.goal_dist < self.cfg.success.distance_tolerance;
+        let success = match self.cfg.success.metric {
+            SuccessMetric::Return => by_return,
+            SuccessMetric::Distance => by_distance,
+        };
+        let b = |x: bool| if x { 1.0 } else { 0.0 };
+        StepInfo {
+            success: Some(success),
+            scalars: vec![
+                ("goal_dist", f64::from(t.goal_dist)),
+                ("rot_dist", f64::from(t.rot_dist)),
+                ("pose_reward", f64::from(t.pose)),
+                ("action_penalty", f64::from(t.action_penalty)),
+                ("success_bonus", f64::from(t.success_bonus)),
+                ("fall_penalty", f64::from(t.fall_penalty)),
+                ("reset_cause", f64::from(cause_code)),
+                ("episode_return", self.episode_return),
+                ("success_return", b(by_return)),
+                ("success_distance", b(by_distance)),
+            ],
+        }
+    }
+}
+
+impl Env for CatchEnv {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+        if let Some(s) = seed {
+            self.rng = SeedStream::seed_from_u64(s);
+        }
+        if let Err(e) = self.reset_episode() {
+            tracing::error!(error = %e, "catch env: reset failed");
+        }
+        self.write_obs(obs, true);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
+        let mut a = [0.0; ACT_DIM];
+        for (dst, &src) in a.iter_mut().zip(action) {
+            *dst = if src.is_finite() {
+                src.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            };
+        }
+        let applied = self.apply_actions(&a);
+        self.last_actions = a;
+        self.simulate();
+        self.steps += 1;
+        let state = applied.and_then(|()| self.reset_state());
+        let cause = match &state {
+            Ok(s) => check_reset(&self.params.reset, s),
+            Err(e) => {
+                tracing::error!(error = %e, "catch env: cannot read the hand state; terminating");
+                Some(super::reset::ResetCause::ObjectLow)
+            }
+        };
+        let (pos, rot, _, _) = self.object_state();
+        let inputs = RewardInputs {
+            object_pos: pos,
+            object_rot: rot,
+            goal_pos: self.params.goal,
+            goal_rot: self.goal_rot,
+            actions: &a,
+            failed: cause.is_some(),
+        };
+        let mut terms = reward_terms(&inputs, &self.reward);
+        if !terms.total.is_finite() {
+            terms.total = 0.0;
+        }
+        self.episode_return += f64::from(terms.total);
+        self.write_obs(obs, false);
+        StepOutcome {
+            reward: terms.total,
+            terminated: cause.is_some(),
+            truncated: cause.is_none() && self.steps >= self.cfg.episode_length,
+            info: self.info(&terms, cause.map_or(0, |c| c.code())),
+        }
+    }
+}
