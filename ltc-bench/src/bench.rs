@@ -37,6 +37,9 @@ pub struct NnBenchArgs {
     /// Batch size.
     #[arg(long, default_value_t = 4096)]
     pub batch: usize,
+    /// Worker threads for burn's CPU backend (the peer runs with the same number of torch threads).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
     /// Also run PyTorch (`shared/peers/torch_mlp.py`, one thread) with this Python (the peers' venv).
     #[arg(long)]
     pub peer_python: Option<PathBuf>,
@@ -150,6 +153,7 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         )
         .into());
     }
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(args.threads.max(1)).build_global();
     let t = ltc_algos::nn::time_mlp(&dims, args.batch, 10);
     emit(
         &json!({"bench": "nn", "system": "ltc (burn 0.22 flex)", "dims": dims, "batch": args.batch,

@@ -59,7 +59,7 @@ fn fmt_pose(name: &str, p: &HandPose) -> String {
     let [r, pi, y] = euler_xyz(p.rot.to_array());
     let q = p.rot.to_array();
     format!(
-        "  {name:<8} actor {}  quat xyzw ({:.4}, {:.4}, {:.4}, {:.4})  euler zyx (roll, pitch, yaw) in [0, 2pi) ({r:.4}, {pi:.4}, {y:.4})  palm {}\n",
+        "  {name:<8} actor {}  quat xyzw ({:.4}, {:.4}, {:.4}, {:.4})  euler zyx (roll, pitch, yaw; one equivalent triple, each in [0, 2pi)) ({r:.4}, {pi:.4}, {y:.4})  palm {}\n",
         fmt_v(p.pos),
         q[0],
         q[1],

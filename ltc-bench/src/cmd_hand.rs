@@ -28,15 +28,17 @@ pub struct HandFkArgs {
 /// Prints the five fingertip site positions (ff, mf, rf, lf, th) in metres in the forearm frame as JSON.
 pub fn run_hand_fk(args: &HandFkArgs) -> Result<()> {
     if args.joints.len() != NUM_JOINTS {
-        bail!(
-            "--joints needs {NUM_JOINTS} comma-separated angles, got {}",
+        let msg = format!(
+            "needs {NUM_JOINTS} comma-separated angles, got {}",
             args.joints.len()
         );
+        return Err(InputError::new("--joints", msg).into());
     }
     let model = if args.hand_file == "embedded" {
         HandModel::embedded()?
     } else {
-        HandModel::load(Some(std::path::Path::new(&args.hand_file)))?
+        HandModel::load(Some(std::path::Path::new(&args.hand_file)))
+            .map_err(|e| InputError::new(args.hand_file.clone(), e.to_string()))?
     };
     let tips = fingertip_sites_forearm(&model, &args.joints)?;
     let names = ["ff", "mf", "rf", "lf", "th"];

@@ -19,8 +19,8 @@ use crate::config::InputError;
 /// `ltc-bench objects [CONFIG] [--dir PATH] [--out DIR]`.
 #[derive(Args, Debug, Clone)]
 pub struct ObjectsArgs {
-    /// TOML file with an `[objects]` table (or a file that is itself an objects table); built-in defaults if
-    /// omitted. A relative `objects.dir` is resolved against the file's folder.
+    /// TOML file: an experiment file (`[env.objects]`), a file with an `[objects]` table, or an objects table
+    /// itself; built-in defaults if omitted. A relative `dir` is resolved against the file's folder.
     pub config: Option<PathBuf>,
     /// Load the mesh collection from this folder (sets `objects.source = "dir"`; relative to the working directory,
     /// recorded as an absolute path).

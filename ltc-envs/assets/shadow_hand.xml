@@ -11,7 +11,8 @@
 
   Differences from the source model, on purpose:
   - one file, no nested <include> (rapier3d-mjcf 0.36 loads nested includes empty);
-  - the hand mount (0.1 kg) and forearm (4 kg) are one body with the combined inertia;
+  - the hand mount (0.1 kg) and forearm (4 kg) are one body with the combined inertia (forearm inertia rotated by
+    its inertial quat 0.982 -0.016 0 -0.188, then both shifted to the joint centre of mass);
   - the forearm's convex mesh is replaced by a capsule of radius 0.068 m spanning z = 0.04 .. 0.268;
   - the four length-limited DIP tendons (0.00705 q(J0) - 0.00805 q(J1) in [-0.001, 0.001]) are written
     as exact linear couplings q(J0) = 1.1418 q(J1) (<equality><joint>), which rapier's multibody
@@ -37,7 +38,7 @@
     <body name="robot0:forearm" childclass="robot0:asset_class" pos="0 0 -0.01" quat="0 0 0.70710678 -0.70710678">
       <freejoint name="robot0:base"/>
       <inertial pos="0.00097561 -0.00219512 0.28292683" mass="4.1"
-                fullinertia="0.0192111 0.019205 0.00850634 -7.80488e-07 -2.82927e-05 -0.000226341"/>
+                fullinertia="0.019211 0.0192025 0.0085089 -1.25318e-06 -4.33261e-05 -0.000304867"/>
       <geom name="robot0:C_forearm" type="capsule" size="0.068 0.046" pos="0 0.01 0.154"/>
 
       <body name="robot0:wrist" pos="0 0 0.256">

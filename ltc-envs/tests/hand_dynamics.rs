@@ -394,3 +394,39 @@ fn a_bar_lying_on_the_fingertips_is_felt_by_the_fingertip_sensors() {
         -mean.z
     );
 }
+
+#[test]
+fn frictionloss_from_the_file_is_applied_only_when_configured() {
+    let model = HandModel::embedded().expect("embedded hand loads");
+    for (on, base) in [
+        (true, BaseMode::Free),
+        (false, BaseMode::Free),
+        (true, BaseMode::Fixed),
+    ] {
+        let cfg = HandConfig {
+            joint_frictionloss: on,
+            base,
+            ..HandConfig::default()
+        };
+        let s = HandScene::new(&model, &cfg, SceneKind::OneHand).expect("scene");
+        let mb = s
+            .world
+            .multibody_joints
+            .multibodies()
+            .next()
+            .expect("one multibody");
+        let f: Vec<f32> = mb.frictions().iter().copied().collect();
+        let root = if base == BaseMode::Free { 6 } else { 0 };
+        assert_eq!(f.len(), root + 24);
+        let n = f.iter().filter(|&&x| (x - 0.001).abs() < 1e-7).count();
+        assert_eq!(
+            n,
+            if on { 24 } else { 0 },
+            "frictionloss {on}, {base:?}: {f:?}"
+        );
+        assert!(
+            f[..root].iter().all(|&x| x == 0.0),
+            "no friction on the free root"
+        );
+    }
+}

@@ -9,7 +9,7 @@ mod init;
 mod mlp;
 mod tensor;
 
-pub use bench::{NnTiming, time_mlp};
+pub use bench::{MlpBench, NnTiming, time_mlp};
 pub use burn::module::{Module, Param};
 pub use burn::tensor::{Device, Tensor, TensorData};
 pub use grad::clip_grad_norm;

@@ -4,7 +4,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::hand::{HandConfig, HandModel};
-use crate::objects::{ObjectCatalog, ObjectsConfig, assign_blocks};
+use crate::objects::{ObjectCatalog, ObjectsConfig};
 
 use super::config::CatchConfig;
 use super::env::CatchEnv;
@@ -46,11 +46,11 @@ pub fn shared_assets(
 /// The catalog index of the object env `index` of `count` gets: contiguous balanced blocks over the selected
 /// objects (`objects.split`, `objects.only`), so env `e` gets selected object `⌊e·n / count⌋`.
 pub fn object_for_env(catalog: &ObjectCatalog, index: usize, count: usize) -> CatchResult<usize> {
-    let blocks = assign_blocks(catalog.selected(), count.max(index + 1));
-    blocks
-        .get(index)
-        .copied()
-        .ok_or_else(|| CatchError::Input("the object selection is empty".into()))
+    let selected = catalog.selected();
+    let count = count.max(index + 1);
+    // The arithmetic of `objects::assign_blocks`, for one env (that function warns on every call when there are
+    // fewer envs than objects).
+    selected.get(index * selected.len() / count).copied().ok_or_else(|| CatchError::Input("the object selection is empty".into()))
 }
 
 /// Builds env `index` of `count` for `cfg`: shared hand model and catalog, object by [`object_for_env`], initial

@@ -190,7 +190,12 @@ impl Hand {
             base_damping: [cfg.base_linear_damping, cfg.base_angular_damping],
             servo: cfg.servo,
         };
-        hand.finish_insert(bodies, colliders, multibody_joints, cfg.joint_frictionloss)?;
+        let frictionloss = if cfg.joint_frictionloss {
+            model.joint_frictionloss.clone()
+        } else {
+            Vec::new()
+        };
+        hand.finish_insert(bodies, colliders, multibody_joints, &frictionloss)?;
         tracing::debug!(source = %model.source.display(), ?base_pose, "inserted hand");
         Ok(hand)
     }
@@ -201,7 +206,7 @@ impl Hand {
         bodies: &mut RigidBodySet,
         colliders: &ColliderSet,
         multibody_joints: &mut MultibodyJointSet,
-        frictionloss: bool,
+        frictionloss: &[Real],
     ) -> HandResult<()> {
         for &b in &self.bodies {
             if let Some(rb) = bodies.get_mut(b) {
@@ -212,9 +217,25 @@ impl Hand {
         let (mb, _) = multibody_joints
             .get_mut(self.joints[0])
             .ok_or(HandError::Stale("multibody"))?;
+        // Forward kinematics first: it settles the root's DoF count (fixed or free), which shifts the DoF indices.
         mb.forward_kinematics(bodies, true);
-        if !frictionloss {
-            mb.frictions_mut().fill(0.0);
+        let dofs: Vec<usize> = self
+            .joints
+            .iter()
+            .map(|&h| {
+                let (mb, l) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
+                Ok(mb.link(l).ok_or(HandError::Stale("link"))?.assembly_id())
+            })
+            .collect::<HandResult<_>>()?;
+        let (mb, _) = multibody_joints
+            .get_mut(self.joints[0])
+            .ok_or(HandError::Stale("multibody"))?;
+        let frictions = mb.frictions_mut();
+        frictions.fill(0.0);
+        for (&dof, &f) in dofs.iter().zip(frictionloss) {
+            if dof < frictions.len() {
+                frictions[dof] = f;
+            }
         }
         if self.base == BaseMode::Free && mb.root().joint().ndofs() == 6 {
             let d = mb.damping_mut();

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use rapier3d::dynamics::JointAxis;
 use rapier3d::math::{Pose, Real, Vector};
+use rapier3d_mjcf::mjcf_rs::Model;
 use rapier3d_mjcf::mjcf_rs::extras::ActuatorKind;
 use rapier3d_mjcf::{MjcfLoaderOptions, MjcfRobot};
 
@@ -62,6 +63,8 @@ pub struct HandModel {
     pub(crate) joint_index: Vec<usize>,
     pub(crate) joint_names: Vec<String>,
     pub(crate) joint_limits: Vec<[Real; 2]>,
+    /// MJCF `frictionloss` (N·m) of each joint, applied only when `HandConfig::joint_frictionloss` is set.
+    pub(crate) joint_frictionloss: Vec<Real>,
     pub(crate) actuators: Vec<ActuatorSpec>,
     /// `robot.bodies` index of the five distal links.
     pub(crate) distal_body: [usize; NUM_FINGERTIPS],
@@ -96,11 +99,23 @@ impl HandModel {
 
     /// Loads a hand from MJCF text; `source` names it in errors, `base_dir` resolves relative asset paths.
     pub fn from_xml(xml: &str, source: &Path, base_dir: &Path) -> HandResult<Self> {
-        let (mut robot, model) = MjcfRobot::from_str(xml, MjcfLoaderOptions::default(), base_dir)
-            .map_err(|e| HandError::Load {
+        let load_error = |message: String| HandError::Load {
             path: source.to_path_buf(),
-            message: format!("{e:#}"),
-        })?;
+            message,
+        };
+        let mut model = Model::from_str(xml, base_dir).map_err(|e| load_error(format!("{e}")))?;
+        // `frictionloss` is taken out before conversion and applied by `Hand::insert` when configured: the loader
+        // would otherwise warn once per joint that its impulse-joint path cannot combine it with joint damping.
+        let mut frictionloss_by_name = Vec::new();
+        for entry in &mut model.bodies {
+            for j in &mut entry.body.joints {
+                if j.frictionloss > 0.0 {
+                    frictionloss_by_name.push((j.name.clone(), j.frictionloss as Real));
+                    j.frictionloss = 0.0;
+                }
+            }
+        }
+        let mut robot = MjcfRobot::from_model(&model, MjcfLoaderOptions::default(), base_dir);
         let structure = |message: String| HandError::Structure {
             path: source.to_path_buf(),
             message,
@@ -121,6 +136,15 @@ impl HandModel {
         let joint_names: Vec<String> = hinge
             .iter()
             .map(|&i| robot.joints[i].name.clone().unwrap_or_default())
+            .collect();
+        let joint_frictionloss: Vec<Real> = joint_names
+            .iter()
+            .map(|n| {
+                let found = frictionloss_by_name
+                    .iter()
+                    .find(|(m, _)| m.as_deref() == Some(n.as_str()));
+                found.map(|f| f.1).unwrap_or(0.0)
+            })
             .collect();
         let joint_limits: Vec<[Real; 2]> = hinge
             .iter()
@@ -145,6 +169,7 @@ impl HandModel {
             joint_index: hinge,
             joint_names,
             joint_limits,
+            joint_frictionloss,
             actuators,
             distal_body,
             tip_offset,
