@@ -9,7 +9,9 @@ fn nn_update(c: &mut Criterion) {
     let mut g = c.benchmark_group("nn_update");
     g.sample_size(10);
     let mut big = MlpBench::new(&[424, 256, 256, 128, 52], 4096);
-    g.bench_function("mlp_424_256_256_128_52_batch_4096", |b| b.iter(|| big.train_step()));
+    g.bench_function("mlp_424_256_256_128_52_batch_4096", |b| {
+        b.iter(|| big.train_step())
+    });
     let mut small = MlpBench::new(&[3, 64, 64, 1], 64);
     g.bench_function("mlp_3_64_64_1_batch_64", |b| b.iter(|| small.train_step()));
     g.finish();

@@ -271,15 +271,15 @@ pub fn train(
                 .record(&metrics_row(&state, wall, sps, eval.as_ref(), &stats))?;
             last_row_step = state.env_steps;
         }
-        if let Some(dir) = &hooks.checkpoint_dir {
-            if done || crossed(prev, state.env_steps, settings.checkpoint_every_steps) {
-                agent.save(dir)?;
-                let saved = RunState {
-                    wall_s: wall,
-                    ..state.clone()
-                };
-                save_json(&dir.join(STATE_FILE), &saved)?;
-            }
+        if let Some(dir) = &hooks.checkpoint_dir
+            && (done || crossed(prev, state.env_steps, settings.checkpoint_every_steps))
+        {
+            agent.save(dir)?;
+            let saved = RunState {
+                wall_s: wall,
+                ..state.clone()
+            };
+            save_json(&dir.join(STATE_FILE), &saved)?;
         }
         let rm = (!state.recent_returns.is_empty())
             .then(|| mean_std(state.recent_returns.make_contiguous()).0);

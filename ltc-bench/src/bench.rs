@@ -153,7 +153,9 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         )
         .into());
     }
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(args.threads.max(1)).build_global();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.max(1))
+        .build_global();
     let t = ltc_algos::nn::time_mlp(&dims, args.batch, 10);
     emit(
         &json!({"bench": "nn", "system": "ltc (burn 0.22 flex)", "dims": dims, "batch": args.batch,

@@ -146,7 +146,7 @@ mod tests {
     #[test]
     fn typo_is_rejected_with_file_and_key() {
         let p = write("typo.toml", "[algo.ppo]\nclip_epss = 0.1\n");
-        let e = load(&p, &[]).err().expect("rejected").to_string();
+        let e = load(&p, &[]).expect_err("rejected").to_string();
         assert!(e.contains("typo.toml"), "{e}");
         assert!(e.contains("key `algo.ppo.clip_epss`"), "{e}");
         assert!(e.contains("clip_eps"), "allowed keys listed: {e}");
@@ -166,16 +166,14 @@ mod tests {
         assert!((cfg.algo.ppo.clip_eps - 0.1).abs() < 1e-7);
         assert_eq!(cfg.experiment.seeds, vec![1, 2]);
         let e = load(&p, &["algo.ppo.clip_eps=7".into()])
-            .err()
-            .expect("range")
+            .expect_err("range")
             .to_string();
         assert!(
             e.contains("algo.ppo.clip_eps") && e.contains("allowed"),
             "{e}"
         );
         let e = load(&p, &["env.id=cartpole".into()])
-            .err()
-            .expect("unknown env")
+            .expect_err("unknown env")
             .to_string();
         assert!(e.contains("env.id") && e.contains("pendulum"), "{e}");
     }
@@ -183,10 +181,10 @@ mod tests {
     #[test]
     fn wrong_type_and_bad_names_are_rejected() {
         let p = write("type.toml", "[train]\nnum_envs = \"eight\"\n");
-        let e = load(&p, &[]).err().expect("type").to_string();
+        let e = load(&p, &[]).expect_err("type").to_string();
         assert!(e.contains("train.num_envs"), "{e}");
         let p = write("name.toml", "[experiment]\nname = \"../escape\"\n");
-        let e = load(&p, &[]).err().expect("name").to_string();
+        let e = load(&p, &[]).expect_err("name").to_string();
         assert!(e.contains("experiment.name"), "{e}");
     }
 

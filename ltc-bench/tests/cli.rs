@@ -200,3 +200,29 @@ fn list_names_env_algorithm_and_estimator() {
         "{t}"
     );
 }
+
+#[test]
+fn ppo_runs_on_the_underarm_catch_task() {
+    let out = tmp("underarm");
+    let o = run(&[
+        "run",
+        "configs/catch_underarm_ppo_smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let rows = metrics_without_wall_clock(&out.join("catch_underarm_ppo_smoke/seed_0/metrics.csv"));
+    assert!(rows.len() >= 2, "at least one metrics row");
+    let last = rows.last().expect("row");
+    let step: u64 = last[0].parse().expect("step");
+    assert!(step >= 4096, "trained for the whole budget, got {step}");
+    let eval = &rows[0]
+        .iter()
+        .position(|h| h == "eval_return_mean")
+        .expect("column");
+    let value: f64 = last[*eval].parse().expect("final evaluation present");
+    assert!(
+        value.is_finite() && value >= 0.0,
+        "catch rewards are non-negative: {value}"
+    );
+}

@@ -280,10 +280,10 @@ mod tests {
         };
         let reg = registered_estimators();
         assert_eq!(build_estimator(&reg, "gae", &p).expect("gae").name(), "gae");
-        let msg = build_estimator(&reg, "gea", &p)
-            .err()
-            .expect("error")
-            .to_string();
+        let Err(err) = build_estimator(&reg, "gea", &p) else {
+            panic!("`gea` should be rejected")
+        };
+        let msg = err.to_string();
         assert!(
             msg.contains("gea") && msg.contains("allowed values: gae"),
             "{msg}"

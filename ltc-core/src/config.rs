@@ -189,18 +189,14 @@ mod tests {
     fn path_names_reject_separators_and_dots() {
         assert!(check_path_name("k", "ok_name-1").is_ok());
         for bad in ["", ".", "..", "a/b", "a\\b", "../x", "x..y"] {
-            let e = check_path_name("experiment.name", bad)
-                .err()
-                .expect("rejected");
+            let e = check_path_name("experiment.name", bad).expect_err("rejected");
             assert_eq!(e.key, "experiment.name");
         }
     }
 
     #[test]
     fn ranges_name_key_and_bounds() {
-        let e = check_range("algo.ppo.clip_eps", 2.0, 0.0, 1.0)
-            .err()
-            .expect("rejected");
+        let e = check_range("algo.ppo.clip_eps", 2.0, 0.0, 1.0).expect_err("rejected");
         assert_eq!(
             e.to_string(),
             "key `algo.ppo.clip_eps`: is 2; allowed: 0 ..= 1"
@@ -211,8 +207,7 @@ mod tests {
     #[test]
     fn unknown_keys_are_rejected() {
         let e = toml::from_str::<TrainConfig>("num_env = 3")
-            .err()
-            .expect("rejected")
+            .expect_err("rejected")
             .to_string();
         assert!(e.contains("num_env"), "{e}");
     }

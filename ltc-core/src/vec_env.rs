@@ -40,6 +40,12 @@ pub struct VecStep {
     pub episodes: Vec<EpisodeRecord>,
 }
 
+/// One environment's work item of a step: its slot and outcome, its action row and its observation row.
+type StepItem<'a> = (
+    (&'a mut Slot, &'a mut StepOutcome),
+    (&'a [f32], &'a mut [f32]),
+);
+
 struct Slot {
     env: Box<dyn Env>,
     ret: f64,
@@ -139,10 +145,9 @@ impl VecEnv {
         }
         let last = &mut self.last;
         last.final_obs.resize(n * d, 0.0);
-        let work =
-            |((slot, out), (act, fin)): ((&mut Slot, &mut StepOutcome), (&[f32], &mut [f32]))| {
-                *out = slot.env.step(act, fin);
-            };
+        let work = |((slot, out), (act, fin)): StepItem<'_>| {
+            *out = slot.env.step(act, fin);
+        };
         let pairs = self.slots.iter_mut().zip(self.outcomes.iter_mut());
         let data = actions.chunks(a).zip(last.final_obs.chunks_mut(d));
         if self.parallel && n > 1 {

@@ -37,8 +37,12 @@ impl MlpBench {
         let mut rng = rng_for(0, "bench", 0);
         let net = Mlp::new(dims, Activation::Elu, 2f32.sqrt(), 1.0, &mut rng, &dev);
         let (din, dout) = (dims[0], dims[dims.len() - 1]);
-        let xs: Vec<f32> = (0..batch * din).map(|_| StandardNormal.sample(&mut rng)).collect();
-        let ys: Vec<f32> = (0..batch * dout).map(|_| StandardNormal.sample(&mut rng)).collect();
+        let xs: Vec<f32> = (0..batch * din)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        let ys: Vec<f32> = (0..batch * dout)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
         Self {
             net: Some(net),
             optim: AdamConfig::new().init(),
@@ -50,8 +54,12 @@ impl MlpBench {
 
     /// One forward + backward + Adam step; returns the loss.
     pub fn train_step(&mut self) -> f32 {
-        let Some(net) = self.net.take() else { return f32::NAN };
-        let loss = (net.forward(self.x.clone()) - self.y.clone()).square().mean();
+        let Some(net) = self.net.take() else {
+            return f32::NAN;
+        };
+        let loss = (net.forward(self.x.clone()) - self.y.clone())
+            .square()
+            .mean();
         let value = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         self.net = Some(self.optim.step(3e-4, net, grads));
@@ -61,7 +69,10 @@ impl MlpBench {
     /// One forward pass without autodiff; returns the first output.
     pub fn forward(&self) -> f32 {
         self.net.as_ref().map_or(f32::NAN, |n| {
-            n.valid().forward(self.x_plain.clone()).slice([0..1, 0..1]).into_scalar::<f32>()
+            n.valid()
+                .forward(self.x_plain.clone())
+                .slice([0..1, 0..1])
+                .into_scalar::<f32>()
         })
     }
 }
@@ -74,7 +85,11 @@ pub fn time_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
             .map(|i| {
                 let t = Instant::now();
                 f();
-                if i >= 3 { t.elapsed().as_secs_f64() * 1e3 } else { f64::INFINITY }
+                if i >= 3 {
+                    t.elapsed().as_secs_f64() * 1e3
+                } else {
+                    f64::INFINITY
+                }
             })
             .fold(f64::INFINITY, f64::min)
     };
@@ -84,5 +99,8 @@ pub fn time_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
     let forward_ms = best(&mut || {
         b.forward();
     });
-    NnTiming { train_step_ms, forward_ms }
+    NnTiming {
+        train_step_ms,
+        forward_ms,
+    }
 }

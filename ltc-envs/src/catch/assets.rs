@@ -50,7 +50,10 @@ pub fn object_for_env(catalog: &ObjectCatalog, index: usize, count: usize) -> Ca
     let count = count.max(index + 1);
     // The arithmetic of `objects::assign_blocks`, for one env (that function warns on every call when there are
     // fewer envs than objects).
-    selected.get(index * selected.len() / count).copied().ok_or_else(|| CatchError::Input("the object selection is empty".into()))
+    selected
+        .get(index * selected.len() / count)
+        .copied()
+        .ok_or_else(|| CatchError::Input("the object selection is empty".into()))
 }
 
 /// Builds env `index` of `count` for `cfg`: shared hand model and catalog, object by [`object_for_env`], initial
