@@ -49,12 +49,16 @@ pub fn estimator_entries() -> Vec<EstimatorEntry> {
     registered_estimators()
 }
 
-fn allowed_algos() -> String {
-    algo_entries()
+fn unknown_algo(name: &str) -> ConfigError {
+    let allowed = algo_entries()
         .iter()
         .map(|e| e.name)
         .collect::<Vec<_>>()
-        .join(", ")
+        .join(", ");
+    ConfigError::new(
+        "algo.name",
+        format!("unknown algorithm `{name}`; allowed: {allowed}"),
+    )
 }
 
 impl AlgoConfig {
@@ -79,10 +83,7 @@ impl AlgoConfig {
                 }
                 Ok(())
             }
-            other => Err(ConfigError::new(
-                "algo.name",
-                format!("unknown algorithm `{other}`; allowed: {}", allowed_algos()),
-            )),
+            other => Err(unknown_algo(other)),
         }
     }
 }
@@ -108,9 +109,6 @@ pub fn build_agent(
                 seed,
             )))
         }
-        other => Err(ConfigError::new(
-            "algo.name",
-            format!("unknown algorithm `{other}`; allowed: {}", allowed_algos()),
-        )),
+        other => Err(unknown_algo(other)),
     }
 }

@@ -24,6 +24,15 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run ltc-bench")
 }
 
+/// `ltc-bench run CONFIG --out OUT [--set S]...`.
+fn run_config(config: &str, out: &Path, sets: &[&str]) -> Output {
+    let mut args = vec!["run", config, "--out", out.to_str().expect("path")];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    run(&args)
+}
+
 fn text(o: &Output) -> String {
     format!(
         "{}{}",
@@ -55,14 +64,7 @@ fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
 #[test]
 fn invalid_run_writes_nothing_and_exits_2() {
     let out = tmp("invalid");
-    let o = run(&[
-        "run",
-        "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-        "--set",
-        "train.num_envs=0",
-    ]);
+    let o = run_config("configs/smoke.toml", &out, &["train.num_envs=0"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("train.num_envs"));
     assert!(
@@ -96,14 +98,7 @@ fn metrics_without_wall_clock(path: &Path) -> Vec<Vec<String>> {
 fn smoke_run_writes_results_and_is_deterministic() {
     let (a, b) = (tmp("smoke-a"), tmp("smoke-b"));
     for out in [&a, &b] {
-        let o = run(&[
-            "run",
-            "configs/smoke.toml",
-            "--out",
-            out.to_str().expect("path"),
-            "--set",
-            "train.resume=false",
-        ]);
+        let o = run_config("configs/smoke.toml", out, &["train.resume=false"]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     }
     let run_a = a.join("smoke/seed_0");
@@ -164,21 +159,9 @@ fn smoke_run_writes_results_and_is_deterministic() {
 #[test]
 fn resume_continues_from_checkpoint() {
     let out = tmp("resume");
-    let o = run(&[
-        "run",
-        "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-        "--set",
-        "train.total_env_steps=1024",
-    ]);
+    let o = run_config("configs/smoke.toml", &out, &["train.total_env_steps=1024"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = run(&[
-        "run",
-        "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-    ]);
+    let o = run_config("configs/smoke.toml", &out, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let manifest: serde_json::Value = serde_json::from_slice(
         &std::fs::read(out.join("smoke/seed_0/manifest.json")).expect("manifest"),
@@ -204,12 +187,7 @@ fn list_names_env_algorithm_and_estimator() {
 #[test]
 fn ppo_runs_on_the_underarm_catch_task() {
     let out = tmp("underarm");
-    let o = run(&[
-        "run",
-        "configs/catch_underarm_ppo_smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-    ]);
+    let o = run_config("configs/catch_underarm_ppo_smoke.toml", &out, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let rows = metrics_without_wall_clock(&out.join("catch_underarm_ppo_smoke/seed_0/metrics.csv"));
     assert!(rows.len() >= 2, "at least one metrics row");

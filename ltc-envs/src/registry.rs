@@ -58,12 +58,16 @@ pub fn env_entries() -> Vec<EnvEntry> {
     v
 }
 
-fn allowed_ids() -> String {
-    env_entries()
+fn unknown_id(id: &str) -> ConfigError {
+    let allowed = env_entries()
         .iter()
         .map(|e| e.id)
         .collect::<Vec<_>>()
-        .join(", ")
+        .join(", ");
+    ConfigError::new(
+        "env.id",
+        format!("unknown environment `{id}`; allowed: {allowed}"),
+    )
 }
 
 impl EnvConfig {
@@ -75,10 +79,7 @@ impl EnvConfig {
                 .catch_config(id)
                 .validate()
                 .and(self.objects.validate()),
-            other => Err(ConfigError::new(
-                "env.id",
-                format!("unknown environment `{other}`; allowed: {}", allowed_ids()),
-            )),
+            other => Err(unknown_id(other)),
         }
     }
 
@@ -99,10 +100,7 @@ impl EnvConfig {
                 .map_err(|e| ConfigError::new("env", e.to_string()))?;
                 Ok(Box::new(env))
             }
-            other => Err(ConfigError::new(
-                "env.id",
-                format!("unknown environment `{other}`; allowed: {}", allowed_ids()),
-            )),
+            other => Err(unknown_id(other)),
         }
     }
 }

@@ -104,22 +104,18 @@ mod tests {
     #[test]
     fn same_seed_same_network_and_shapes() {
         let dev = cpu_device();
-        let a = Mlp::new(
-            &[3, 8, 2],
-            Activation::Tanh,
-            2f32.sqrt(),
-            0.01,
-            &mut rng_for(1, "init", 0),
-            &dev,
-        );
-        let b = Mlp::new(
-            &[3, 8, 2],
-            Activation::Tanh,
-            2f32.sqrt(),
-            0.01,
-            &mut rng_for(1, "init", 0),
-            &dev,
-        );
+        let build = || {
+            let mut rng = rng_for(1, "init", 0);
+            Mlp::new(
+                &[3, 8, 2],
+                Activation::Tanh,
+                2f32.sqrt(),
+                0.01,
+                &mut rng,
+                &dev,
+            )
+        };
+        let (a, b) = (build(), build());
         let x = from_rows(&[0.1, -0.2, 0.3, 1.0, 2.0, 3.0], 2, 3, &dev);
         let ya = to_vec(a.forward(x.clone())).expect("ya");
         let yb = to_vec(b.forward(x)).expect("yb");

@@ -63,7 +63,6 @@ pub struct PpoAgent {
     pending: Option<Pending>,
     train_dev: Device,
     cpu_dev: Device,
-    scratch: Vec<f32>,
 }
 
 impl PpoAgent {
@@ -97,7 +96,6 @@ impl PpoAgent {
             pending: None,
             train_dev,
             cpu_dev,
-            scratch: Vec::new(),
             cfg,
         }
     }
@@ -112,11 +110,12 @@ impl PpoAgent {
         self.lr
     }
 
-    fn normalized(&mut self, obs: &[f32]) -> Vec<f32> {
+    fn normalized(&self, obs: &[f32]) -> Vec<f32> {
         if self.cfg.normalize_obs {
+            let mut out = Vec::new();
             self.obs_rms
-                .normalize_into(obs, self.cfg.obs_clip, &mut self.scratch);
-            self.scratch.clone()
+                .normalize_into(obs, self.cfg.obs_clip, &mut out);
+            out
         } else {
             obs.to_vec()
         }
@@ -191,18 +190,24 @@ impl Agent for PpoAgent {
         let full = self.buffer.is_full();
         // Bootstrap values: the true final observation of truncated episodes, and the next observation of every
         // still-running environment when the rollout is complete.
+        // All of them go through the critic in one batch.
+        let mut envs = Vec::new();
+        let mut rows = Vec::new();
         for e in 0..self.buffer.num_envs {
             let row = if t.truncated[e] && !t.terminated[e] {
-                Some(&t.final_obs[e * d..(e + 1) * d])
+                &t.final_obs[e * d..(e + 1) * d]
             } else if full && !t.terminated[e] {
-                Some(&t.next_obs[e * d..(e + 1) * d])
+                &t.next_obs[e * d..(e + 1) * d]
             } else {
-                None
+                continue;
             };
-            if let Some(row) = row {
-                let norm = self.normalized(row);
-                let v = self.values_of(&norm)?;
-                self.buffer.set_next_value(e, v[0]);
+            envs.push(e);
+            rows.extend_from_slice(row);
+        }
+        if !envs.is_empty() {
+            let values = self.values_of(&self.normalized(&rows))?;
+            for (&e, &v) in envs.iter().zip(&values) {
+                self.buffer.set_next_value(e, v);
             }
         }
         if self.cfg.normalize_obs {
