@@ -47,10 +47,14 @@ pub struct RunState {
     pub recent_success: VecDeque<bool>,
     /// Lengths of the last 100 training episodes.
     pub recent_lengths: VecDeque<usize>,
+    /// The final evaluation, once the run has finished (a finished run that is started again returns it instead
+    /// of training on).
+    #[serde(default)]
+    pub final_eval: Option<EvalResult>,
 }
 
 /// The result of an evaluation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {
     /// Mean return.
     pub return_mean: f64,
@@ -210,6 +214,12 @@ pub fn train(
     mut state: RunState,
     hooks: RunHooks<'_>,
 ) -> CoreResult<EvalResult> {
+    if state.env_steps >= settings.total_env_steps
+        && let Some(done) = state.final_eval.clone()
+    {
+        return Ok(done);
+    }
+    state.final_eval = None;
     let start = Instant::now();
     let start_steps = state.env_steps;
     let mode = if settings.eval_deterministic {
@@ -272,14 +282,9 @@ pub fn train(
             last_row_step = state.env_steps;
         }
         if let Some(dir) = &hooks.checkpoint_dir
-            && (done || crossed(prev, state.env_steps, settings.checkpoint_every_steps))
+            && crossed(prev, state.env_steps, settings.checkpoint_every_steps)
         {
-            agent.save(dir)?;
-            let saved = RunState {
-                wall_s: wall,
-                ..state.clone()
-            };
-            save_json(&dir.join(STATE_FILE), &saved)?;
+            save_checkpoint(agent, dir, &state, wall)?;
         }
         let rm = (!state.recent_returns.is_empty())
             .then(|| mean_std(state.recent_returns.make_contiguous()).0);
@@ -293,14 +298,34 @@ pub fn train(
             final_eval = eval;
         }
     }
-    match final_eval {
-        Some(e) => Ok(e),
+    let final_eval = match final_eval {
+        Some(e) => e,
         None => evaluate(
             agent,
             eval_env,
             settings.eval_episodes,
             mode,
             derive_seed(seed, "eval", state.env_steps),
-        ),
+        )?,
+    };
+    // The finished run is checkpointed with its final evaluation, so starting it again changes nothing.
+    if let Some(dir) = &hooks.checkpoint_dir {
+        state.final_eval = Some(final_eval.clone());
+        save_checkpoint(
+            agent,
+            dir,
+            &state,
+            state.wall_s + start.elapsed().as_secs_f64(),
+        )?;
     }
+    Ok(final_eval)
+}
+
+fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64) -> CoreResult<()> {
+    agent.save(dir)?;
+    let saved = RunState {
+        wall_s,
+        ..state.clone()
+    };
+    save_json(&dir.join(STATE_FILE), &saved)
 }

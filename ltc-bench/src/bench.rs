@@ -133,7 +133,7 @@ pub fn ppo_pendulum(args: &PpoBenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// `ltc-bench bench nn`: one MLP update, forward + backward + Adam.
+/// `ltc-bench bench nn`: one MLP update, forward + backward + Adam, with burn and with the dense engine.
 pub fn nn(args: &NnBenchArgs) -> Result<()> {
     let dims: Vec<usize> = args
         .dims
@@ -161,6 +161,13 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         &json!({"bench": "nn", "system": "ltc (burn 0.22 flex)", "dims": dims, "batch": args.batch,
         "threads": rayon::current_num_threads(), "train_step_ms": t.train_step_ms, "forward_ms": t.forward_ms}),
     )?;
+    // The dense engine is single-threaded whatever `--threads` says (gemm runs with `Parallelism::None`).
+    let dense = ltc_algos::nn::time_dense_mlp(&dims, args.batch, 10);
+    emit(
+        &json!({"bench": "nn", "system": "ltc (dense, gemm)", "dims": dims, "batch": args.batch,
+        "threads": 1, "train_step_ms": dense.train_step_ms, "forward_ms": dense.forward_ms,
+        "ratio_dense_over_burn": dense.train_step_ms / t.train_step_ms}),
+    )?;
     if let Some(py) = &args.peer_python {
         let mut p = peer(
             py,
@@ -177,6 +184,7 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         let theirs = p["train_step_ms"].as_f64().unwrap_or(f64::NAN);
         p["bench"] = json!("nn");
         p["ratio_ltc_over_peer"] = json!(t.train_step_ms / theirs);
+        p["ratio_dense_over_peer"] = json!(dense.train_step_ms / theirs);
         emit(&p)?;
     }
     Ok(())

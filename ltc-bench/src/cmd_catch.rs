@@ -1,5 +1,5 @@
-//! `ltc-bench describe <TASK>`, `ltc-bench render <CONFIG> --out DIR` and `ltc-bench bench env`: the throw-catch
-//! tasks' layout and constants, pictures of their initial scenes, and their stepping throughput.
+//! `ltc-bench describe <TASK>` and `ltc-bench bench env`: the throw-catch tasks' layout and constants, and their
+//! stepping throughput. Pictures are in `cmd_render`.
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -8,16 +8,16 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
-use ltc_core::{Env, VecEnv, rng_for};
+use ltc_core::{VecEnv, rng_for};
 use ltc_envs::EnvConfig;
 use ltc_envs::catch::{
-    CONTROL_DT, CatchConfig, FORCE_UNIT, HandPose, Owner, SceneOutline, TORQUE_UNIT, Task,
-    TaskParams, action_layout, build_catch_env, euler_xyz, layout, scene_outline,
+    CONTROL_DT, CatchConfig, FORCE_UNIT, HandPose, TORQUE_UNIT, Task, TaskParams, action_layout,
+    euler_xyz, layout,
 };
-use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use rand::RngExt;
 use serde_json::json;
+
+use crate::peer_mujoco::{Clock, MujocoPeer, random_rate};
 
 /// The `[env]` section of an experiment file (read and validated like `ltc-bench validate`; a file with only an
 /// `[env]` table is fine), with `objects.dir` resolved against the file's folder.
@@ -183,7 +183,7 @@ pub fn run_describe(args: &DescribeArgs) -> Result<()> {
 /// `ltc-bench bench env --task <TASK> --envs N --threads T --seconds S`.
 #[derive(Args, Debug, Clone)]
 pub struct BenchEnvArgs {
-    /// Task id.
+    /// Task id, or `all` for every task one after the other.
     #[arg(long)]
     pub task: String,
     /// Number of environments in the vector.
@@ -195,6 +195,9 @@ pub struct BenchEnvArgs {
     /// Seconds of stepping (after building and resetting).
     #[arg(long, default_value_t = 5.0)]
     pub seconds: f64,
+    /// Stop after this many env steps instead of after `--seconds` (fixed work, for profiles).
+    #[arg(long)]
+    pub steps: Option<u64>,
     /// Physics steps per control step (default: the config's, 2).
     #[arg(long)]
     pub substeps: Option<usize>,
@@ -204,14 +207,30 @@ pub struct BenchEnvArgs {
     /// Seed of the envs and of the random actions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The MuJoCo peer (its two-hand scene, run after the tasks; ratios are per core against its `flight` case).
+    #[command(flatten)]
+    pub peer: MujocoPeer,
+    /// Runs per case of the MuJoCo peer (it reports the median).
+    #[arg(long, default_value_t = 1)]
+    pub peer_runs: usize,
 }
 
-/// Steps `envs` envs with uniform random actions for `seconds` and prints one JSON line with `env_steps_per_s`.
-pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
-    let task = parse_task(&args.task)?;
-    if args.envs == 0 || args.threads == 0 || args.seconds.is_nan() || args.seconds <= 0.0 {
-        bail!("--envs, --threads and --seconds must be positive");
+/// CPU time of this process's live threads in seconds (the sum of `/proc/self/task/*/schedstat`), if available.
+fn process_cpu_seconds() -> Option<f64> {
+    let mut total = 0.0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let s = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        total += s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9;
     }
+    Some(total)
+}
+
+/// Steps `args.envs` envs of `task` with uniform random actions and returns the JSON line.
+fn bench_task(
+    args: &BenchEnvArgs,
+    task: Task,
+    pool: &rayon::ThreadPool,
+) -> Result<serde_json::Value> {
     let mut cfg = match &args.config {
         Some(p) => load_env_config(p)?,
         None => EnvConfig::default(),
@@ -220,9 +239,6 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
     if let Some(s) = args.substeps {
         cfg.catch.physics.substeps = s;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
-        .build()?;
     let t0 = Instant::now();
     let envs = (0..args.envs)
         .map(|i| cfg.build(i, args.envs))
@@ -234,42 +250,83 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
     let mut actions = vec![0.0f32; args.envs * venv.spec().act_dim];
     let (mut steps, mut episodes) = (0u64, 0usize);
     let t1 = Instant::now();
-    pool.install(|| -> Result<()> {
-        while t1.elapsed().as_secs_f64() < args.seconds {
+    let more = |steps: u64| match args.steps {
+        Some(n) => steps < n,
+        None => t1.elapsed().as_secs_f64() < args.seconds,
+    };
+    let (secs, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
+        let cpu0 = process_cpu_seconds();
+        while more(steps) {
             actions
                 .iter_mut()
                 .for_each(|a| *a = rng.random_range(-1.0..1.0));
             episodes += venv.step(&actions)?.episodes.len();
             steps += args.envs as u64;
         }
-        Ok(())
+        let cpu = process_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        Ok((t1.elapsed().as_secs_f64(), cpu))
     })?;
-    let secs = t1.elapsed().as_secs_f64();
-    let line = json!({
+    Ok(json!({
         "bench": "env", "task": task.id(), "envs": args.envs, "threads": args.threads,
         "substeps": cfg.catch.physics.substeps, "seconds": secs, "env_steps": steps, "episodes": episodes,
-        "env_steps_per_s": steps as f64 / secs, "build_s": build_s,
-        "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
-    });
-    writeln!(std::io::stdout().lock(), "{line}")?;
-    Ok(())
+        "env_steps_per_s": steps as f64 / secs, "env_steps_per_cpu_s": cpu.map(|c| steps as f64 / c),
+        "build_s": build_s, "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
+    }))
 }
 
-/// `ltc-bench render <CONFIG> --out DIR`.
-#[derive(Args, Debug, Clone)]
-pub struct RenderArgs {
-    /// Experiment config (its `[env]` table). With a catch task as `env.id` only that task is drawn, otherwise all
-    /// eight.
-    pub config: PathBuf,
-    /// Output folder for `<task>_<view>.png`.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Draw all eight tasks whatever `env.id` is.
-    #[arg(long)]
-    pub all_tasks: bool,
-    /// Image width and height in pixels.
-    #[arg(long, default_value_t = 900)]
-    pub size: u32,
+/// Steps `envs` envs with uniform random actions for `seconds` (per task) and prints one JSON line per task with
+/// `env_steps_per_s`; with `--mujoco`, then the peer's lines and the per-core ratios.
+pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
+    let tasks = if args.task == "all" {
+        Task::ALL.to_vec()
+    } else {
+        vec![parse_task(&args.task)?]
+    };
+    if args.envs == 0 || args.threads == 0 || args.seconds.is_nan() || args.seconds <= 0.0 {
+        bail!("--envs, --threads and --seconds must be positive");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
+    let mut out = std::io::stdout().lock();
+    let mut ours = Vec::new();
+    for task in tasks {
+        let line = bench_task(args, task, &pool)?;
+        writeln!(out, "{line}")?;
+        ours.push(line);
+    }
+    if !args.peer.mujoco {
+        return Ok(());
+    }
+    for clock in [Clock::Wall, Clock::ThreadCpu] {
+        let lines = args.peer.run(clock, args.seconds, args.peer_runs)?;
+        for v in &lines {
+            writeln!(out, "{v}")?;
+        }
+        let Some(peer) = random_rate(&lines, "flight") else {
+            continue;
+        };
+        for o in &ours {
+            let key = match clock {
+                Clock::Wall => "env_steps_per_s",
+                Clock::ThreadCpu => "env_steps_per_cpu_s",
+            };
+            let Some(mine) = o[key].as_f64() else {
+                continue;
+            };
+            // Wall rates are divided by the thread count to give a per-core figure; CPU-time rates already are.
+            let per_core = if clock == Clock::Wall {
+                mine / args.threads as f64
+            } else {
+                mine
+            };
+            let ratio = json!({ "ratio": "ltc env per core / mujoco two-hand scene (flight, random)",
+                "clock": clock.name(), "task": o["task"], "envs": args.envs, "threads": args.threads,
+                "ltc_per_core": per_core, "mujoco": peer, "value": per_core / peer });
+            writeln!(out, "{ratio}")?;
+        }
+    }
+    Ok(())
 }
 
 /// A point for formatting.
@@ -277,228 +334,4 @@ struct V3 {
     x: f32,
     y: f32,
     z: f32,
-}
-
-/// An orthographic view: the world axes mapped to image right and image up, and the direction towards the viewer.
-#[derive(Clone, Copy)]
-struct View {
-    name: &'static str,
-    right: [f32; 3],
-    up: [f32; 3],
-    toward_viewer: [f32; 3],
-}
-
-const VIEWS: [View; 3] = [
-    View {
-        name: "side",
-        right: [0.0, -1.0, 0.0],
-        up: [0.0, 0.0, 1.0],
-        toward_viewer: [1.0, 0.0, 0.0],
-    },
-    View {
-        name: "front",
-        right: [1.0, 0.0, 0.0],
-        up: [0.0, 0.0, 1.0],
-        toward_viewer: [0.0, -1.0, 0.0],
-    },
-    View {
-        name: "top",
-        right: [1.0, 0.0, 0.0],
-        up: [0.0, 1.0, 0.0],
-        toward_viewer: [0.0, 0.0, 1.0],
-    },
-];
-
-fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-impl View {
-    fn project(&self, p: [f32; 3]) -> (f32, f32) {
-        (dot(p, self.right), dot(p, self.up))
-    }
-}
-
-/// One projected shape: its outline in world units of the view plane, its depth and colour.
-struct Patch {
-    outline: Vec<(f32, f32)>,
-    depth: f32,
-    colour: RGBColor,
-}
-
-/// 2-D convex hull (monotone chain), counter-clockwise.
-fn hull(mut p: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
-    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
-        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
-    };
-    let mut h: Vec<(f32, f32)> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = h.len();
-        let pts: Vec<(f32, f32)> = if pass == 0 {
-            p.clone()
-        } else {
-            p.iter().rev().copied().collect()
-        };
-        for q in pts {
-            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-                h.pop();
-            }
-            h.push(q);
-        }
-        h.pop();
-    }
-    h
-}
-
-fn patches(scene: &SceneOutline, view: &View) -> Vec<Patch> {
-    let mut out: Vec<Patch> = scene
-        .pieces
-        .iter()
-        .map(|piece| {
-            let colour = match piece.owner {
-                Owner::Thrower => RGBColor(66, 110, 200),
-                Owner::Catcher => RGBColor(230, 140, 40),
-                Owner::Object => RGBColor(60, 170, 80),
-            };
-            let n = piece.points.len().max(1) as f32;
-            let depth = piece
-                .points
-                .iter()
-                .map(|&p| dot(p, view.toward_viewer))
-                .sum::<f32>()
-                / n;
-            Patch {
-                outline: hull(piece.points.iter().map(|&p| view.project(p)).collect()),
-                depth,
-                colour,
-            }
-        })
-        .collect();
-    out.sort_by(|a, b| a.depth.total_cmp(&b.depth));
-    out
-}
-
-fn draw_view(scene: &SceneOutline, title: &str, view: &View, size: u32, path: &Path) -> Result<()> {
-    let err = |e: DrawingAreaErrorKind<_>| anyhow!("{e}");
-    let root = BitMapBackend::new(path, (size, size)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let ps = patches(scene, view);
-    let goal = view.project(scene.goal_pos);
-    let pts = ps
-        .iter()
-        .flat_map(|p| p.outline.iter().copied())
-        .chain([goal]);
-    let (mut lo, mut hi) = ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN));
-    for (x, y) in pts {
-        lo = (lo.0.min(x), lo.1.min(y));
-        hi = (hi.0.max(x), hi.1.max(y));
-    }
-    let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(0.1) * 1.15;
-    let centre = (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1));
-    let scale = size as f32 / span;
-    let px = |(x, y): (f32, f32)| {
-        (
-            ((x - centre.0) * scale + size as f32 / 2.0) as i32,
-            (size as f32 / 2.0 - (y - centre.1) * scale) as i32,
-        )
-    };
-    if view.up == [0.0, 0.0, 1.0] {
-        let y0 = px((0.0, 0.0)).1;
-        root.draw(&PathElement::new(
-            vec![(0, y0), (size as i32, y0)],
-            BLACK.stroke_width(2),
-        ))
-        .map_err(err)?;
-    }
-    for p in &ps {
-        let poly: Vec<(i32, i32)> = p.outline.iter().map(|&q| px(q)).collect();
-        root.draw(&Polygon::new(poly.clone(), p.colour.mix(0.55).filled()))
-            .map_err(err)?;
-        let mut ring = poly.clone();
-        ring.extend(poly.first().copied());
-        root.draw(&PathElement::new(ring, p.colour.stroke_width(1)))
-            .map_err(err)?;
-    }
-    let g = px(goal);
-    root.draw(&Circle::new(g, 10, RED.stroke_width(2)))
-        .map_err(err)?;
-    for (axis, colour) in scene.goal_axes.iter().zip([RED, GREEN, BLUE]) {
-        let tip = [0, 1, 2].map(|k| scene.goal_pos[k] + 0.05 * axis[k]);
-        root.draw(&PathElement::new(
-            vec![g, px(view.project(tip))],
-            colour.stroke_width(2),
-        ))
-        .map_err(err)?;
-    }
-    let title = format!(
-        "{title} - {} view - goal: red circle with its x/y/z axes (red/green/blue)",
-        view.name
-    );
-    root.draw(&Text::new(
-        title,
-        (10, 10),
-        ("sans-serif", 18).into_font().color(&BLACK),
-    ))
-    .map_err(err)?;
-    let legend = "blue: thrower (hand 0), orange: catcher (hand 1), green: object; 1 m = "
-        .to_string()
-        + &format!("{scale:.0} px");
-    root.draw(&Text::new(
-        legend,
-        (10, size as i32 - 26),
-        ("sans-serif", 16).into_font().color(&BLACK),
-    ))
-    .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
-}
-
-/// Draws the initial scene of the config's task (or of every task) from three orthographic viewpoints (side:
-/// looking along −x, front: along +y, top: down −z) into `<out>/<task>_<view>.png`.
-pub fn run_render(args: &RenderArgs) -> Result<()> {
-    register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        epaint_default_fonts::UBUNTU_LIGHT,
-    )
-    .map_err(|_| anyhow!("the embedded Ubuntu Light font failed to load"))?;
-    let cfg = load_env_config(&args.config)?;
-    let tasks: Vec<Task> = match Task::from_id(&cfg.id) {
-        Some(t) if !args.all_tasks => vec![t],
-        _ => Task::ALL.to_vec(),
-    };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let mut out = std::io::stdout().lock();
-    for task in tasks {
-        let catch = CatchConfig {
-            task,
-            ..cfg.catch.clone()
-        };
-        let mut env = build_catch_env(&catch, &cfg.hand, &cfg.objects, 0, 1)?;
-        let mut obs = vec![0.0; env.spec().obs_dim];
-        env.reset(Some(0), &mut obs);
-        let scene = scene_outline(&env);
-        let title = format!("{} (object {})", task.id(), env.object().name);
-        for view in &VIEWS {
-            let path = args.out.join(format!("{}_{}.png", task.id(), view.name));
-            let tmp = args.out.join(format!(
-                ".{}_{}.{}.png",
-                task.id(),
-                view.name,
-                std::process::id()
-            ));
-            draw_view(&scene, &title, view, args.size, &tmp)
-                .with_context(|| format!("drawing {}", tmp.display()))?;
-            std::fs::rename(&tmp, &path)
-                .with_context(|| format!("renaming to {}", path.display()))?;
-            writeln!(out, "{}", path.display())?;
-        }
-    }
-    Ok(())
 }

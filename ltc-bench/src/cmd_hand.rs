@@ -2,10 +2,9 @@
 //! beside MuJoCo stepping the same two-hand scene (`shared/peers/mujoco_two_hands.py`) in the same run.
 
 use std::io::Write;
-use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::Args;
 use ltc_envs::hand::{
     BaseMode, HandConfig, HandModel, HandScene, NUM_JOINTS, SceneKind, ServoModel, SolverConfig,
@@ -14,6 +13,7 @@ use ltc_envs::hand::{
 use serde_json::json;
 
 use crate::config::InputError;
+use crate::peer_mujoco::{Clock, MujocoPeer, random_rate, thread_cpu_seconds};
 
 /// `ltc-bench hand-fk <HAND_FILE> --joints q0,...,q23`.
 #[derive(Args, Debug, Clone)]
@@ -87,15 +87,9 @@ pub struct BenchHandArgs {
     /// Only the listed cases (comma separated from `one_hand,rest,flight`).
     #[arg(long, value_delimiter = ',')]
     pub cases: Vec<String>,
-    /// Also run `shared/peers/mujoco_two_hands.py` in the same run and print the ratio.
-    #[arg(long)]
-    pub mujoco: bool,
-    /// Python of the peers venv (made by `shared/peers/setup.sh mujoco`). Default `~/.cache/ltc-peers/venv/bin/python`.
-    #[arg(long)]
-    pub mujoco_python: Option<PathBuf>,
-    /// The peer script. Default `<workspace>/../shared/peers/mujoco_two_hands.py`.
-    #[arg(long)]
-    pub mujoco_script: Option<PathBuf>,
+    /// The MuJoCo peer.
+    #[command(flatten)]
+    pub peer: MujocoPeer,
     /// Also measure accuracy against a reference of 4 solver iterations at 2 × 1/120 s (tracking error, wrist sag).
     #[arg(long)]
     pub accuracy: bool,
@@ -151,13 +145,6 @@ const CASES: [(&str, SceneKind, usize); 3] = [
     ("rest", SceneKind::TwoHandsRest, 0),
     ("flight", SceneKind::TwoHandsFlight, 15),
 ];
-
-/// CPU time of the calling thread in seconds (Linux `/proc/thread-self/schedstat`), if available.
-fn thread_cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
 
 /// One timed run: random targets every control step, like the peer.
 /// Returns (control steps per wall second, control steps per thread-CPU second, finite).
@@ -232,7 +219,7 @@ pub fn run_bench_hand(args: &BenchHandArgs) -> Result<()> {
         let acc = compare_to_reference(&model, &cfg, 8, 0)?;
         writeln!(out, "{}", json!({ "accuracy": acc, "base": args.base }))?;
     }
-    if args.mujoco {
+    if args.peer.mujoco {
         run_mujoco(args, &rapier, &mut out)?;
     }
     Ok(())
@@ -245,65 +232,25 @@ fn run_mujoco(
     rapier: &[(&str, f64, Option<f64>)],
     out: &mut impl Write,
 ) -> Result<()> {
-    let python = match &args.mujoco_python {
-        Some(p) => p.clone(),
-        None => PathBuf::from(std::env::var("HOME").unwrap_or_default())
-            .join(".cache/ltc-peers/venv/bin/python"),
-    };
-    let script = args.mujoco_script.clone().unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/peers/mujoco_two_hands.py")
-    });
-    for clock in ["wall", "thread_cpu"] {
-        let mut cmd = std::process::Command::new(&python);
-        if clock == "wall" {
-            cmd.arg(&script);
-        } else {
-            let patch = "import sys,time; p=sys.argv[1]; sys.argv=sys.argv[1:]; time.perf_counter=time.thread_time; \
-                         exec(compile(open(p).read(), p, 'exec'), {'__name__': '__main__', '__file__': p})";
-            cmd.arg("-c").arg(patch).arg(&script);
-        }
-        let res = cmd
-            .arg("--seconds")
-            .arg(args.seconds.to_string())
-            .arg("--runs")
-            .arg(args.runs.max(1).to_string())
-            .output()
-            .with_context(|| {
-                format!(
-                    "running {} {} (make the venv with shared/peers/setup.sh mujoco)",
-                    python.display(),
-                    script.display()
-                )
-            })?;
-        if !res.status.success() {
-            bail!(
-                "{} failed: {}",
-                script.display(),
-                String::from_utf8_lossy(&res.stderr)
-            );
-        }
-        for line in String::from_utf8_lossy(&res.stdout).lines() {
-            let Ok(mut v) = serde_json::from_str::<serde_json::Value>(line) else {
-                continue;
-            };
-            v["clock"] = json!(clock);
+    for clock in [Clock::Wall, Clock::ThreadCpu] {
+        let lines = args.peer.run(clock, args.seconds, args.runs)?;
+        for v in &lines {
             writeln!(out, "{v}")?;
-            let (Some(case), Some("random"), Some(sps)) = (
-                v["case"].as_str(),
-                v["ctrl"].as_str(),
-                v["env_steps_per_s"].as_f64(),
+        }
+        for &(case, wall, cpu) in rapier {
+            let (Some(sps), Some(r)) = (
+                random_rate(&lines, case),
+                if clock == Clock::Wall {
+                    Some(wall)
+                } else {
+                    cpu
+                },
             ) else {
                 continue;
             };
-            let Some(&(_, wall, cpu)) = rapier.iter().find(|(n, _, _)| *n == case) else {
-                continue;
-            };
-            let mine = if clock == "wall" { Some(wall) } else { cpu };
-            if let Some(r) = mine {
-                let ratio = json!({ "ratio": "rapier / mujoco", "clock": clock, "case": case, "ctrl": "random",
-                    "rapier": r, "mujoco": sps, "value": r / sps, "base": args.base });
-                writeln!(out, "{ratio}")?;
-            }
+            let ratio = json!({ "ratio": "rapier / mujoco", "clock": clock.name(), "case": case, "ctrl": "random",
+                "rapier": r, "mujoco": sps, "value": r / sps, "base": args.base });
+            writeln!(out, "{ratio}")?;
         }
     }
     Ok(())

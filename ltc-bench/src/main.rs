@@ -5,8 +5,10 @@ mod bench;
 mod cmd_catch;
 mod cmd_hand;
 mod cmd_objects;
+mod cmd_render;
 mod config;
 mod manifest;
+mod peer_mujoco;
 mod plot;
 mod run;
 
@@ -45,7 +47,7 @@ enum Command {
     /// Print a catch task's observation and action layout, poses, reward constants and reset rules.
     Describe(cmd_catch::DescribeArgs),
     /// Draw the catch tasks' initial scenes (PNG, three orthographic views each).
-    Render(cmd_catch::RenderArgs),
+    Render(cmd_render::RenderArgs),
     /// Print the object catalog; with `--out DIR` write the shape-feature CSV and figure.
     Objects(cmd_objects::ObjectsArgs),
     /// Print the five fingertip site positions (forearm frame, m) of a hand file for 24 joint angles, as JSON.
@@ -98,7 +100,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(BenchCommand::Hand(a)) => cmd_hand::run_bench_hand(&a),
         Command::HandFk(a) => cmd_hand::run_hand_fk(&a),
         Command::Describe(a) => cmd_catch::run_describe(&a),
-        Command::Render(a) => cmd_catch::run_render(&a),
+        Command::Render(a) => cmd_render::run_render(&a),
         Command::Objects(a) => cmd_objects::run_objects(&a),
     }
 }

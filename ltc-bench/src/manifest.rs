@@ -4,10 +4,10 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The manifest of one run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
     /// `git rev-parse HEAD` of the working tree, or `unknown`.
     pub git_revision: String,
@@ -52,6 +52,11 @@ pub fn git_state() -> (String, bool) {
     let dirty =
         git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
     (rev, dirty)
+}
+
+/// The manifest at `path`, if there is a readable one.
+pub fn read(path: &Path) -> Option<Manifest> {
+    serde_json::from_slice(&std::fs::read(path).ok()?).ok()
 }
 
 /// Now as `YYYY-MM-DDTHH:MM:SSZ`.

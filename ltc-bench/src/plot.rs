@@ -81,9 +81,8 @@ pub fn learning_curve(series: &[Series], title: &str, out: &Path) -> Result<()> 
         (y0, y1) = (0.0, 1.0);
     }
     let pad = ((y1 - y0) * 0.05).max(1e-3);
-    let tmp = out.with_extension("png.tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
+    ltc_core::write_atomic_with(out, |tmp| -> anyhow::Result<()> {
+        let root = BitMapBackend::new(tmp, (900, 560)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
@@ -122,7 +121,7 @@ pub fn learning_curve(series: &[Series], title: &str, out: &Path) -> Result<()> 
             .label_font(("sans-serif", 13))
             .draw()?;
         root.present()?;
-    }
-    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
-    Ok(())
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", out.display()))
 }

@@ -63,10 +63,6 @@ pub fn run_one(
 ) -> Result<manifest::Manifest> {
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(
-        &dir.join("config.resolved.toml"),
-        config::to_toml(cfg).as_bytes(),
-    )?;
     let mut env = make_vec_env(cfg, cfg.train.num_envs)?;
     let mut eval_env = make_vec_env(cfg, cfg.eval.num_envs)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), env.num_envs(), seed)
@@ -78,6 +74,18 @@ pub fn run_one(
     } else {
         None
     };
+    if let Some(s) = &resumed
+        && s.env_steps >= cfg.train.total_env_steps
+        && s.final_eval.is_some()
+        && let Some(m) = manifest::read(&dir.join("manifest.json"))
+    {
+        tracing::info!(dir = %dir.display(), "run already finished; nothing to do (remove its checkpoint/ to train it again)");
+        return Ok(m);
+    }
+    write_atomic(
+        &dir.join("config.resolved.toml"),
+        config::to_toml(cfg).as_bytes(),
+    )?;
     let (state, mut recorder) = match resumed {
         Some(state) => {
             agent.load(&ckpt)?;

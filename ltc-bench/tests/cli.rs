@@ -174,6 +174,28 @@ fn resume_continues_from_checkpoint() {
 }
 
 #[test]
+fn a_finished_run_started_again_is_left_as_it_is() {
+    let out = tmp("finished");
+    let o = run_config("configs/smoke.toml", &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let run = out.join("smoke/seed_0");
+    let read = |f: &str| std::fs::read(run.join(f)).expect("output file");
+    let before = [read("metrics.csv"), read("manifest.json")];
+    let o = run_config("configs/smoke.toml", &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!([read("metrics.csv"), read("manifest.json")], before);
+    let summary = std::fs::read_to_string(out.join("smoke/summary.csv")).expect("summary");
+    let manifest: serde_json::Value = serde_json::from_slice(&before[1]).expect("json");
+    let eval = manifest["final_eval_return_mean"]
+        .as_f64()
+        .expect("final eval");
+    assert!(
+        summary.contains(&format!("0,{eval},")),
+        "the summary repeats the finished run's evaluation: {summary}"
+    );
+}
+
+#[test]
 fn list_names_env_algorithm_and_estimator() {
     let o = run(&["list"]);
     assert_eq!(o.status.code(), Some(0));
@@ -203,4 +225,38 @@ fn ppo_runs_on_the_underarm_catch_task() {
         value.is_finite() && value >= 0.0,
         "catch rewards are non-negative: {value}"
     );
+}
+
+#[test]
+fn render_writes_three_views_and_an_episode_gif_without_leftovers() {
+    let out = tmp("render");
+    let o = run(&[
+        "render",
+        "configs/catch_underarm_ppo_smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+        "--size",
+        "160",
+        "--gif-steps",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .expect("render folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "underarm_episode.gif",
+            "underarm_front.png",
+            "underarm_side.png",
+            "underarm_top.png"
+        ],
+        "exactly the images, no temporary files"
+    );
+    let head = |n: &str| std::fs::read(out.join(n)).expect("image")[..4].to_vec();
+    assert_eq!(head("underarm_side.png"), b"\x89PNG");
+    assert_eq!(head("underarm_episode.gif"), b"GIF8");
 }

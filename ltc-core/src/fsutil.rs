@@ -7,12 +7,16 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{CoreError, CoreResult};
 
+/// `dir/.name.<pid>.tmp.<ext>`: hidden, unique per process, and with the final extension kept, for writers that
+/// pick their format from it (image encoders).
 fn tmp_sibling(path: &Path) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
+    let mut name = std::ffi::OsString::from(".");
+    name.push(path.file_name().unwrap_or_default());
     name.push(format!(".{}.tmp", std::process::id()));
+    if let Some(ext) = path.extension() {
+        name.push(".");
+        name.push(ext);
+    }
     path.with_file_name(name)
 }
 
@@ -66,6 +70,20 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1);
         let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn temporary_name_keeps_the_extension_and_is_hidden() {
+        let t = tmp_sibling(Path::new("out/curve.png"));
+        assert_eq!(t.extension().and_then(|e| e.to_str()), Some("png"));
+        let name = t.file_name().and_then(|n| n.to_str()).expect("utf-8 name");
+        assert!(
+            name.starts_with(".curve.png.") && name.contains(".tmp."),
+            "{name}"
+        );
+        assert_eq!(t.parent(), Some(Path::new("out")));
+        let bare = tmp_sibling(Path::new("LOCK"));
+        assert_eq!(bare.extension().and_then(|e| e.to_str()), Some("tmp"));
     }
 
     #[test]

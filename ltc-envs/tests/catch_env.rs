@@ -3,7 +3,9 @@
 //! the registry.
 //!
 //! The random-action soak runs `LTC_CATCH_SOAK_STEPS` steps per task (default 2,500, so the suite stays short in a
-//! debug build; CI runs it with 20000).
+//! debug build; CI runs it with 20000; the 1M-step benchmark soak is `LTC_CATCH_SOAK_STEPS=1000000 cargo test
+//! --release -p ltc-envs --test catch_env random_actions`, optionally split with `LTC_CATCH_SOAK_TASKS`). Besides the
+//! observation and reward, which mask non-finite values, it checks every body's pose and velocity.
 
 use ltc_core::{Env, VecEnv, check_env, rng_for};
 use ltc_envs::EnvConfig;
@@ -51,7 +53,16 @@ fn random_actions_never_give_nan_or_panic() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_500);
+    // `LTC_CATCH_SOAK_TASKS=overarm,abreast` limits the soak to those tasks (to split the 1M-step benchmark soak
+    // over processes).
+    let only = std::env::var("LTC_CATCH_SOAK_TASKS").ok();
     for (ti, task) in Task::ALL.into_iter().enumerate() {
+        if only
+            .as_deref()
+            .is_some_and(|ids| !ids.split(',').any(|id| id == task.id()))
+        {
+            continue;
+        }
         let mut e = env(task, ti);
         let mut rng = rng_for(11, "soak", ti as u64);
         let mut obs = vec![0.0; OBS_DIM];
@@ -80,6 +91,11 @@ fn random_actions_never_give_nan_or_panic() {
                 task.id()
             );
             assert!(out.info.scalars.iter().all(|s| s.1.is_finite()));
+            assert!(
+                e.state_is_finite(),
+                "{} step {t}: a body's pose or velocity is not finite",
+                task.id()
+            );
             if out.terminated || out.truncated {
                 episodes += 1;
                 e.reset(None, &mut obs);

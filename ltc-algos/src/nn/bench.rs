@@ -1,5 +1,5 @@
-//! Timing of one MLP training step (forward, MSE backward, Adam) and one forward pass, for `ltc-bench bench nn`
-//! and the criterion benchmark.
+//! Timing of one MLP training step (forward, MSE backward, Adam) and one forward pass, with burn and with the
+//! dense engine on the same initial weights and data, for `ltc-bench bench nn` and the criterion benchmark.
 
 use std::time::Instant;
 
@@ -10,6 +10,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use ltc_core::rng_for;
 
+use super::dense::{Adam, DenseMlp};
 use super::{Activation, Mlp, cpu_device, from_rows, train_device};
 
 /// Best-of-`reps` milliseconds of a training step and of a forward pass.
@@ -77,30 +78,130 @@ impl MlpBench {
     }
 }
 
-/// Times an ELU MLP with layer sizes `dims` at batch size `batch` (3 warm-up steps, best of `reps`).
+/// The same problem as [`MlpBench`] on the dense engine ([`super::dense`]).
+pub struct DenseBench {
+    net: DenseMlp,
+    adam: Adam,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    d_out: Vec<f32>,
+}
+
+impl DenseBench {
+    /// An MLP with layer sizes `dims` and a batch of `batch` random rows (the same weights and data as
+    /// [`MlpBench::new`]).
+    pub fn new(dims: &[usize], batch: usize) -> Self {
+        let mut rng = rng_for(0, "bench", 0);
+        let net = DenseMlp::new(dims, Activation::Elu, 2f32.sqrt(), 1.0, &mut rng);
+        let (din, dout) = (dims[0], dims[dims.len() - 1]);
+        let x = (0..batch * din)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        let y = (0..batch * dout)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        Self {
+            adam: Adam::new(&[net.params().len()]),
+            net,
+            x,
+            y,
+            d_out: Vec::new(),
+        }
+    }
+
+    /// One forward + backward + Adam step on the MSE loss; returns the loss.
+    pub fn train_step(&mut self) -> f32 {
+        let out = self.net.forward_train(&self.x);
+        let scale = 2.0 / out.len().max(1) as f32;
+        self.d_out.clear();
+        let mut loss = 0.0f64;
+        for (o, t) in out.iter().zip(&self.y) {
+            loss += f64::from((o - t) * (o - t));
+            self.d_out.push(scale * (o - t));
+        }
+        self.net.zero_grad();
+        self.net.backward(&self.d_out, None);
+        let (p, g) = self.net.params_and_grads();
+        if self.adam.step(3e-4, &mut [(p, &*g)]).is_err() {
+            return f32::NAN;
+        }
+        (loss / self.y.len().max(1) as f64) as f32
+    }
+
+    /// One forward pass; returns the first output.
+    pub fn forward(&mut self) -> f32 {
+        self.net
+            .forward(&self.x)
+            .first()
+            .copied()
+            .unwrap_or(f32::NAN)
+    }
+}
+
+/// Best of `reps` runs of `f` after 3 warm-up runs, in milliseconds.
+fn best_ms(reps: usize, f: &mut dyn FnMut()) -> f64 {
+    (0..reps + 3)
+        .map(|i| {
+            let t = Instant::now();
+            f();
+            if i >= 3 {
+                t.elapsed().as_secs_f64() * 1e3
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Times burn on an ELU MLP with layer sizes `dims` at batch size `batch` (3 warm-up steps, best of `reps`).
 pub fn time_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
     let mut b = MlpBench::new(dims, batch);
-    let best = |f: &mut dyn FnMut()| {
-        (0..reps + 3)
-            .map(|i| {
-                let t = Instant::now();
-                f();
-                if i >= 3 {
-                    t.elapsed().as_secs_f64() * 1e3
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
-    let train_step_ms = best(&mut || {
-        b.train_step();
-    });
-    let forward_ms = best(&mut || {
-        b.forward();
-    });
     NnTiming {
-        train_step_ms,
-        forward_ms,
+        train_step_ms: best_ms(reps, &mut || {
+            b.train_step();
+        }),
+        forward_ms: best_ms(reps, &mut || {
+            b.forward();
+        }),
+    }
+}
+
+/// Times the dense engine on the same problem as [`time_mlp`].
+pub fn time_dense_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
+    let mut b = DenseBench::new(dims, batch);
+    NnTiming {
+        train_step_ms: best_ms(reps, &mut || {
+            b.train_step();
+        }),
+        forward_ms: best_ms(reps, &mut || {
+            b.forward();
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn burn_and_dense_follow_the_same_adam_trajectory() {
+        let (mut a, mut b) = (
+            MlpBench::new(&[6, 16, 3], 32),
+            DenseBench::new(&[6, 16, 3], 32),
+        );
+        let (first_a, first_b) = (a.train_step(), b.train_step());
+        assert!(
+            (first_a - first_b).abs() < 1e-5 * first_a.abs(),
+            "{first_a} vs {first_b}"
+        );
+        let (mut la, mut lb) = (first_a, first_b);
+        for step in 1..30 {
+            (la, lb) = (a.train_step(), b.train_step());
+            assert!(
+                (la - lb).abs() < 1e-4 * la.abs(),
+                "step {step}: burn {la} vs dense {lb}"
+            );
+        }
+        assert!(la < first_a && lb < first_b, "both descend");
     }
 }

@@ -4,19 +4,21 @@
 
 mod config;
 mod loss;
+#[cfg(test)]
+mod loss_tests;
 mod policy;
 mod update;
 
 pub use config::{LrSchedule, PpoConfig};
-pub use loss::{adapt_lr, approx_kl, clipped_surrogate_loss, value_loss};
+pub use loss::{
+    LossCoefs, LossGrads, LossInputs, LossStats, adapt_lr, approx_kl, clipped_surrogate_loss,
+    gaussian_log_probs, ppo_loss, value_loss,
+};
 pub use policy::{ActorCritic, HALF_LN_2PI};
 pub(crate) use update::estimator_params;
 
 use std::path::Path;
 
-use burn::module::Module;
-use burn::optim::AdamConfig;
-use burn::tensor::Device;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
@@ -25,8 +27,7 @@ use ltc_core::{
     RunningMeanStd, SeedStream, StepRows, Transition, UpdateStats, rng_for,
 };
 
-use crate::checkpoint::{load_module, save_module};
-use crate::nn::{cpu_device, from_rows, to_vec, train_device};
+use crate::nn::dense::Adam;
 
 /// What the last exploring `act` produced, kept until `observe`.
 struct Pending {
@@ -50,9 +51,8 @@ pub struct PpoAgent {
     act_dim: usize,
     act_low: Vec<f32>,
     act_high: Vec<f32>,
-    model: Option<ActorCritic>,
-    infer: ActorCritic,
-    optim: burn::optim::ModuleOptimizer,
+    model: ActorCritic,
+    adam: Adam,
     lr: f64,
     updates: u64,
     estimator: Box<dyn AdvantageEstimator>,
@@ -61,8 +61,6 @@ pub struct PpoAgent {
     act_rng: SeedStream,
     shuffle_rng: SeedStream,
     pending: Option<Pending>,
-    train_dev: Device,
-    cpu_dev: Device,
 }
 
 impl PpoAgent {
@@ -74,10 +72,9 @@ impl PpoAgent {
         estimator: Box<dyn AdvantageEstimator>,
         seed: u64,
     ) -> Self {
-        let (train_dev, cpu_dev) = (train_device(), cpu_device());
         let mut init_rng = rng_for(seed, "init", 0);
-        let model = ActorCritic::new(&cfg, spec.obs_dim, spec.act_dim, &mut init_rng, &train_dev);
-        let infer = model.valid();
+        let model = ActorCritic::new(&cfg, spec.obs_dim, spec.act_dim, &mut init_rng);
+        let adam = Adam::new(&model.group_lens());
         Self {
             lr: cfg.learning_rate,
             buffer: RolloutBuffer::new(cfg.num_steps, num_envs, spec.obs_dim, spec.act_dim),
@@ -86,16 +83,13 @@ impl PpoAgent {
             act_dim: spec.act_dim,
             act_low: spec.act_low.clone(),
             act_high: spec.act_high.clone(),
-            model: Some(model),
-            infer,
-            optim: AdamConfig::new().with_epsilon(1e-8).init(),
+            model,
+            adam,
             updates: 0,
             estimator,
             act_rng: rng_for(seed, "policy", 0),
             shuffle_rng: rng_for(seed, "minibatch", 0),
             pending: None,
-            train_dev,
-            cpu_dev,
             cfg,
         }
     }
@@ -121,16 +115,13 @@ impl PpoAgent {
         }
     }
 
-    fn values_of(&self, norm_obs: &[f32]) -> CoreResult<Vec<f32>> {
-        let n = norm_obs.len() / self.obs_dim;
-        to_vec(
-            self.infer
-                .value(from_rows(norm_obs, n, self.obs_dim, &self.cpu_dev)),
-        )
+    fn values_of(&mut self, norm_obs: &[f32]) -> Vec<f32> {
+        self.model.critic.forward(norm_obs).to_vec()
     }
 
-    fn log_std(&self) -> CoreResult<Vec<f32>> {
-        to_vec(self.infer.log_std.val())
+    /// The actor-critic (for inspection and tests).
+    pub fn model(&self) -> &ActorCritic {
+        &self.model
     }
 }
 
@@ -140,30 +131,32 @@ impl Agent for PpoAgent {
     }
 
     fn act(&mut self, obs: &[f32], mode: ActMode) -> CoreResult<Vec<f32>> {
+        if self.obs_dim == 0 || !obs.len().is_multiple_of(self.obs_dim) {
+            return Err(CoreError::Shape(format!(
+                "observations of length {} are not rows of width {}",
+                obs.len(),
+                self.obs_dim
+            )));
+        }
         let n = obs.len() / self.obs_dim;
         let norm = self.normalized(obs);
-        let mean = to_vec(self.infer.actor.forward(from_rows(
-            &norm,
-            n,
-            self.obs_dim,
-            &self.cpu_dev,
-        )))?;
+        let mean = self.model.actor.forward(&norm).to_vec();
         if mode == ActMode::Deterministic {
             return Ok(mean);
         }
-        let log_std = self.log_std()?;
+        let log_std = &self.model.log_std;
         let mut actions = Vec::with_capacity(mean.len());
         let mut log_probs = Vec::with_capacity(n);
         for row in mean.chunks(self.act_dim) {
             let mut lp = 0.0f32;
-            for (&mu, &ls) in row.iter().zip(&log_std) {
+            for (&mu, &ls) in row.iter().zip(log_std) {
                 let eps: f32 = StandardNormal.sample(&mut self.act_rng);
                 actions.push(mu + ls.exp() * eps);
                 lp += -0.5 * eps * eps - ls - HALF_LN_2PI;
             }
             log_probs.push(lp);
         }
-        let values = self.values_of(&norm)?;
+        let values = self.values_of(&norm);
         self.pending = Some(Pending {
             norm_obs: norm,
             log_probs,
@@ -205,7 +198,8 @@ impl Agent for PpoAgent {
             rows.extend_from_slice(row);
         }
         if !envs.is_empty() {
-            let values = self.values_of(&self.normalized(&rows))?;
+            let norm = self.normalized(&rows);
+            let values = self.values_of(&norm);
             for (&e, &v) in envs.iter().zip(&values) {
                 self.buffer.set_next_value(e, v);
             }
@@ -228,11 +222,8 @@ impl Agent for PpoAgent {
     }
 
     fn save(&self, dir: &Path) -> CoreResult<()> {
-        let model = self
-            .model
-            .as_ref()
-            .ok_or_else(|| CoreError::Agent("model missing".into()))?;
-        save_module(model, &dir.join("model.safetensors"))?;
+        self.model.save(&dir.join("model.safetensors"))?;
+        self.adam.save(&dir.join("optim.safetensors"))?;
         let state = AgentState {
             obs_rms: self.obs_rms.clone(),
             lr: self.lr,
@@ -242,13 +233,15 @@ impl Agent for PpoAgent {
     }
 
     fn load(&mut self, dir: &Path) -> CoreResult<()> {
-        let model = self
-            .model
-            .take()
-            .ok_or_else(|| CoreError::Agent("model missing".into()))?;
-        let model = load_module(model, &dir.join("model.safetensors"))?;
-        self.infer = model.valid();
-        self.model = Some(model);
+        let mut model = self.model.clone();
+        model.load(&dir.join("model.safetensors"))?;
+        let mut adam = Adam::new(&model.group_lens());
+        let optim = dir.join("optim.safetensors");
+        if optim.exists() {
+            adam.load(&optim)?;
+        } else {
+            tracing::warn!(path = %optim.display(), "no optimiser state: Adam restarts from zero moments");
+        }
         let state: AgentState = crate::checkpoint::load_json(&dir.join("agent.json"))?;
         if state.obs_rms.dim() != self.obs_dim {
             return Err(CoreError::Checkpoint {
@@ -260,6 +253,8 @@ impl Agent for PpoAgent {
                 ),
             });
         }
+        self.model = model;
+        self.adam = adam;
         self.obs_rms = state.obs_rms;
         self.lr = state.lr;
         self.updates = state.updates;

@@ -1,37 +1,33 @@
-//! The actor-critic of PPO: a diagonal Gaussian policy with a state-independent log-std, and a value network.
+//! The actor-critic of PPO: a diagonal Gaussian policy with a state-independent log-std, and a value network, all
+//! on the dense engine ([`crate::nn::dense`]).
 
-use burn::module::{Module, Param};
-use burn::tensor::{Device, Tensor};
+use std::path::Path;
 
-use ltc_core::SeedStream;
+use ltc_core::{CoreResult, SeedStream};
 
 use super::config::PpoConfig;
-use crate::nn::{Mlp, vector};
+use crate::nn::dense::{DenseMlp, NamedTensor, load_tensors, save_tensors};
 
 /// ln(2π) / 2.
 pub const HALF_LN_2PI: f32 = 0.918_938_5;
 
 /// Policy mean network, log-std parameter and value network, trained by one optimiser.
-#[derive(Module, Debug)]
+#[derive(Debug, Clone)]
 pub struct ActorCritic {
     /// μ(s).
-    pub actor: Mlp,
+    pub actor: DenseMlp,
     /// V(s).
-    pub critic: Mlp,
+    pub critic: DenseMlp,
     /// log σ, one per action dimension.
-    pub log_std: Param<Tensor<1>>,
+    pub log_std: Vec<f32>,
+    /// ∂loss/∂log σ.
+    pub log_std_grad: Vec<f32>,
 }
 
 impl ActorCritic {
     /// Builds the networks for the given dimensions (orthogonal init: gain √2 hidden, 0.01 policy output,
-    /// 1 value output, as Bi-DexHands and SB3).
-    pub fn new(
-        cfg: &PpoConfig,
-        obs_dim: usize,
-        act_dim: usize,
-        rng: &mut SeedStream,
-        device: &Device,
-    ) -> Self {
+    /// 1 value output, as Bi-DexHands and SB3). Draws actor then critic from `rng`, as the burn version did.
+    pub fn new(cfg: &PpoConfig, obs_dim: usize, act_dim: usize, rng: &mut SeedStream) -> Self {
         let sizes = |hidden: &[usize], out: usize| {
             let mut s = vec![obs_dim];
             s.extend_from_slice(hidden);
@@ -39,52 +35,63 @@ impl ActorCritic {
             s
         };
         let g = 2f32.sqrt();
-        let actor = Mlp::new(
+        let actor = DenseMlp::new(
             &sizes(&cfg.actor_hidden, act_dim),
             cfg.activation,
             g,
             0.01,
             rng,
-            device,
         );
-        let critic = Mlp::new(
-            &sizes(&cfg.critic_hidden, 1),
-            cfg.activation,
-            g,
-            1.0,
-            rng,
-            device,
-        );
-        let log_std = Param::from_tensor(vector(&vec![cfg.init_std.ln(); act_dim], device));
+        let critic = DenseMlp::new(&sizes(&cfg.critic_hidden, 1), cfg.activation, g, 1.0, rng);
         Self {
             actor,
             critic,
-            log_std,
+            log_std: vec![cfg.init_std.ln(); act_dim],
+            log_std_grad: vec![0.0; act_dim],
         }
     }
 
-    /// V(s) as a 1-D tensor.
-    pub fn value(&self, obs: Tensor<2>) -> Tensor<1> {
-        let v = self.critic.forward(obs);
-        let n = v.dims()[0];
-        v.reshape([n])
+    /// Parameter-group lengths in optimiser order: actor, critic, log σ.
+    pub fn group_lens(&self) -> [usize; 3] {
+        [
+            self.actor.params().len(),
+            self.critic.params().len(),
+            self.log_std.len(),
+        ]
     }
 
-    /// log π(a|s) of `actions` under mean `mean` (both `batch × act_dim`), summed over action dimensions.
-    pub fn log_prob(&self, mean: Tensor<2>, actions: Tensor<2>) -> Tensor<1> {
-        let [n, d] = mean.dims();
-        let log_std = self.log_std.val().reshape([1, d]);
-        let z = (actions - mean) / log_std.clone().exp();
-        let per_dim = z.square().mul_scalar(-0.5) - log_std - HALF_LN_2PI;
-        per_dim.sum_dim(1).reshape([n])
+    /// Sets all gradients to zero.
+    pub fn zero_grad(&mut self) {
+        self.actor.zero_grad();
+        self.critic.zero_grad();
+        self.log_std_grad.fill(0.0);
     }
 
     /// Entropy of the Gaussian (the same for every state): Σ (½ + ½ ln 2π + log σ).
-    pub fn entropy(&self) -> Tensor<1> {
-        let d = self.log_std.val().dims()[0];
-        self.log_std
-            .val()
-            .sum()
-            .add_scalar(d as f32 * (0.5 + HALF_LN_2PI))
+    pub fn entropy(&self) -> f32 {
+        self.log_std.iter().map(|s| s + 0.5 + HALF_LN_2PI).sum()
+    }
+
+    /// Writes all parameters to `path` (safetensors: `actor.layers.*`, `critic.layers.*`, `log_std`) atomically.
+    pub fn save(&self, path: &Path) -> CoreResult<()> {
+        let mut tensors = self.actor.named_tensors("actor.");
+        tensors.extend(self.critic.named_tensors("critic."));
+        tensors.push(NamedTensor::new(
+            "log_std",
+            vec![self.log_std.len()],
+            &self.log_std,
+        ));
+        save_tensors(path, &tensors, None)
+    }
+
+    /// Reads parameters written by [`Self::save`]; every shape must match this model.
+    pub fn load(&mut self, path: &Path) -> CoreResult<()> {
+        let file = load_tensors(path)?;
+        let log_std = file.get("log_std", &[self.log_std.len()])?;
+        let (mut actor, mut critic) = (self.actor.clone(), self.critic.clone());
+        actor.load_named(&file, "actor.")?;
+        critic.load_named(&file, "critic.")?;
+        (self.actor, self.critic, self.log_std) = (actor, critic, log_std);
+        Ok(())
     }
 }

@@ -1,27 +1,20 @@
-//! One PPO update: advantages, then `num_epochs` passes of `num_minibatches` clipped-surrogate steps.
+//! One PPO update: advantages, then `num_epochs` passes of `num_minibatches` clipped-surrogate steps, each a dense
+//! forward, the hand-written loss gradient ([`super::loss::ppo_loss`]), a backward pass, global norm clipping and
+//! one Adam step over actor, critic and log σ together.
 
-use burn::module::Module;
-use burn::optim::GradientsParams;
-use burn::tensor::Tensor;
-
-use ltc_core::{CoreError, CoreResult, EstimatorParams, UpdateStats, minibatch_indices};
+use ltc_core::{CoreResult, EstimatorParams, UpdateStats, minibatch_indices};
 
 use super::PpoAgent;
 use super::config::LrSchedule;
-use super::loss::{adapt_lr, approx_kl, clipped_surrogate_loss, value_loss};
-use crate::nn::{clip_grad_norm, from_rows, vector};
+use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, ppo_loss};
+use crate::nn::dense::clip_grad_norm;
 
-/// Rows `idx` of a row-major matrix with `width` columns.
-fn gather(data: &[f32], width: usize, idx: &[usize]) -> Vec<f32> {
-    let mut out = Vec::with_capacity(idx.len() * width);
+/// Rows `idx` of a row-major matrix with `width` columns, into `out`.
+fn gather_into(out: &mut Vec<f32>, data: &[f32], width: usize, idx: &[usize]) {
+    out.clear();
     for &i in idx {
         out.extend_from_slice(&data[i * width..(i + 1) * width]);
     }
-    out
-}
-
-fn scalar(t: Tensor<1>) -> f64 {
-    f64::from(t.into_scalar::<f32>())
 }
 
 /// Mean and standard deviation normalisation in place.
@@ -57,6 +50,18 @@ struct Sums {
     n: f64,
 }
 
+/// Gathered minibatch rows, reused across minibatches.
+#[derive(Default)]
+struct Batch {
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    old_log_probs: Vec<f32>,
+    old_values: Vec<f32>,
+    returns: Vec<f32>,
+    advantages: Vec<f32>,
+    log_probs: Vec<f32>,
+}
+
 pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
     let cfg = agent.cfg.clone();
     let buf = &agent.buffer;
@@ -66,59 +71,69 @@ pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
         normalize(&mut adv);
     }
     let (d, a, len) = (agent.obs_dim, agent.act_dim, buf.len());
-    let dev = agent.train_dev.clone();
-    let mut model = agent
-        .model
-        .take()
-        .ok_or_else(|| CoreError::Agent("model missing".into()))?;
-    let mut sums = Sums::default();
+    let coefs = LossCoefs {
+        clip_eps: cfg.clip_eps,
+        value_clip: cfg.clip_value_loss.then_some(cfg.clip_eps),
+        value_coef: cfg.value_loss_coef,
+        entropy_coef: cfg.entropy_coef,
+    };
+    let model = &mut agent.model;
+    let (mut mb, mut grads, mut sums) = (Batch::default(), LossGrads::default(), Sums::default());
     for _ in 0..cfg.num_epochs {
         for idx in minibatch_indices(len, cfg.num_minibatches, &mut agent.shuffle_rng) {
-            let b = idx.len();
-            let obs = from_rows(&gather(&buf.obs, d, &idx), b, d, &dev);
-            let act = from_rows(&gather(&buf.actions, a, &idx), b, a, &dev);
-            let old_lp = vector(&gather(&buf.log_probs, 1, &idx), &dev);
-            let old_v = vector(&gather(&buf.values, 1, &idx), &dev);
-            let ret = vector(&gather(&est.returns, 1, &idx), &dev);
-            let adv_t = vector(&gather(&adv, 1, &idx), &dev);
+            gather_into(&mut mb.obs, &buf.obs, d, &idx);
+            gather_into(&mut mb.actions, &buf.actions, a, &idx);
+            gather_into(&mut mb.old_log_probs, &buf.log_probs, 1, &idx);
+            gather_into(&mut mb.old_values, &buf.values, 1, &idx);
+            gather_into(&mut mb.returns, &est.returns, 1, &idx);
+            gather_into(&mut mb.advantages, &adv, 1, &idx);
 
-            let mean = model.actor.forward(obs.clone());
-            let lp = model.log_prob(mean, act);
-            let pl = clipped_surrogate_loss(lp.clone(), old_lp.clone(), adv_t, cfg.clip_eps);
-            let vl = value_loss(
-                model.value(obs),
-                ret,
-                old_v,
-                cfg.clip_value_loss.then_some(cfg.clip_eps),
-            );
-            let ent = model.entropy();
-            let loss = pl.clone() + vl.clone().mul_scalar(cfg.value_loss_coef)
-                - ent.mul_scalar(cfg.entropy_coef);
-
-            let ratio_dev = (lp.clone() - old_lp.clone()).exp().sub_scalar(1.0).abs();
-            let clip_frac = scalar(ratio_dev.greater_elem(cfg.clip_eps).float().mean());
-            let kl = scalar(approx_kl(lp.detach(), old_lp));
+            let mean = model.actor.forward_train(&mb.obs);
+            let values = model.critic.forward_train(&mb.obs);
+            let inputs = LossInputs {
+                mean,
+                log_std: &model.log_std,
+                actions: &mb.actions,
+                old_log_probs: &mb.old_log_probs,
+                advantages: &mb.advantages,
+                values,
+                old_values: &mb.old_values,
+                returns: &mb.returns,
+            };
+            let stats = ppo_loss(&inputs, &coefs, &mut grads, &mut mb.log_probs);
             if cfg.lr_schedule == LrSchedule::Adaptive {
-                agent.lr = adapt_lr(agent.lr, kl, cfg.desired_kl, cfg.lr_min, cfg.lr_max);
+                agent.lr = adapt_lr(
+                    agent.lr,
+                    stats.approx_kl,
+                    cfg.desired_kl,
+                    cfg.lr_min,
+                    cfg.lr_max,
+                );
             }
-            let mut grads = GradientsParams::from_grads(loss.backward(), &model);
-            sums.grad_norm += f64::from(clip_grad_norm(&model, &mut grads, cfg.max_grad_norm));
-            model = agent.optim.step(agent.lr, model, grads);
-            sums.policy += scalar(pl);
-            sums.value += scalar(vl);
-            sums.kl += kl;
-            sums.clip_frac += clip_frac;
+            model.zero_grad();
+            model.actor.backward(&grads.d_mean, None);
+            model.critic.backward(&grads.d_values, None);
+            model.log_std_grad.copy_from_slice(&grads.d_log_std);
+            let (ap, ag) = model.actor.params_and_grads();
+            let (cp, cg) = model.critic.params_and_grads();
+            let (lp, lg) = (&mut model.log_std, &mut model.log_std_grad);
+            let norm = clip_grad_norm(&mut [&mut *ag, &mut *cg, &mut *lg], cfg.max_grad_norm);
+            agent
+                .adam
+                .step(agent.lr, &mut [(ap, &*ag), (cp, &*cg), (lp, &*lg)])?;
+            sums.grad_norm += f64::from(norm);
+            sums.policy += stats.policy_loss;
+            sums.value += stats.value_loss;
+            sums.kl += stats.approx_kl;
+            sums.clip_frac += stats.clip_fraction;
             sums.n += 1.0;
         }
     }
-    agent.infer = model.valid();
-    let entropy = scalar(model.entropy());
-    agent.model = Some(model);
     let n = sums.n.max(1.0);
     Ok(vec![
         ("policy_loss", sums.policy / n),
         ("value_loss", sums.value / n),
-        ("entropy", entropy),
+        ("entropy", f64::from(model.entropy())),
         ("approx_kl", sums.kl / n),
         ("clip_fraction", sums.clip_frac / n),
         ("grad_norm", sums.grad_norm / n),

@@ -312,6 +312,18 @@ impl CatchEnv {
         }
     }
 
+    /// Whether every body's pose and velocity is finite. The observation and reward mask non-finite values (so a
+    /// learner never sees NaN); this is what reports them, as the `non_finite_state` info scalar.
+    pub fn state_is_finite(&self) -> bool {
+        self.world.bodies.iter().all(|(_, b)| {
+            let p = b.position();
+            p.translation.is_finite()
+                && p.rotation.is_finite()
+                && b.linvel().is_finite()
+                && b.angvel().is_finite()
+        })
+    }
+
     /// One control step of physics with the already-set actions.
     fn simulate(&mut self) {
         for _ in 0..self.cfg.physics.substeps {
@@ -422,6 +434,7 @@ impl CatchEnv {
                 ("episode_return", self.episode_return),
                 ("success_return", b(by_return)),
                 ("success_distance", b(by_distance)),
+                ("non_finite_state", b(!self.state_is_finite())),
             ],
         }
     }

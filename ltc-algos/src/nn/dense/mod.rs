@@ -1,0 +1,18 @@
+//! A hand-written dense MLP engine on plain `f32` slices: products through `gemm` (or small loops for tiny
+//! shapes), a manual backward pass, Adam over flat slices with global norm clipping, and safetensors I/O.
+//!
+//! Determinism: no thread pool is used; the same inputs on the same CPU give the same bits.
+
+mod act;
+mod adam;
+mod io;
+mod matmul;
+mod mlp;
+#[cfg(test)]
+mod tests;
+
+pub use act::{exp, tanh};
+pub use adam::{Adam, AdamHyper, clip_grad_norm};
+pub use io::{NamedTensor, TensorFile, load_tensors, save_tensors};
+pub use matmul::{Kernel, MatRef, SMALL_PRODUCT, matmul, matmul_with};
+pub use mlp::DenseMlp;
