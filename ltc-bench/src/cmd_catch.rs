@@ -17,7 +17,7 @@ use ltc_envs::catch::{
 use rand::RngExt;
 use serde_json::json;
 
-use crate::peer_mujoco::{Clock, MujocoPeer, random_rate};
+use crate::peer_mujoco::{Clock, MujocoPeer, process_cpu_seconds, random_rate};
 
 /// The `[env]` section of an experiment file (read and validated like `ltc-bench validate`; a file with only an
 /// `[env]` table is fine), with `objects.dir` resolved against the file's folder.
@@ -215,30 +215,18 @@ pub struct BenchEnvArgs {
     pub peer_runs: usize,
 }
 
-/// CPU time of this process's live threads in seconds (the sum of `/proc/self/task/*/schedstat`), if available.
-fn process_cpu_seconds() -> Option<f64> {
-    let mut total = 0.0;
-    for task in std::fs::read_dir("/proc/self/task").ok()? {
-        let s = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
-        total += s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9;
-    }
-    Some(total)
-}
-
-/// Steps `args.envs` envs of `task` with uniform random actions and returns the JSON line.
+/// Steps `args.envs` envs of `task` (built from `base` with its id set to the task) with uniform random actions and
+/// returns the JSON line.
 fn bench_task(
     args: &BenchEnvArgs,
+    base: &EnvConfig,
     task: Task,
     pool: &rayon::ThreadPool,
 ) -> Result<serde_json::Value> {
-    let mut cfg = match &args.config {
-        Some(p) => load_env_config(p)?,
-        None => EnvConfig::default(),
+    let cfg = EnvConfig {
+        id: task.id().to_string(),
+        ..base.clone()
     };
-    cfg.id = task.id().to_string();
-    if let Some(s) = args.substeps {
-        cfg.catch.physics.substeps = s;
-    }
     let t0 = Instant::now();
     let envs = (0..args.envs)
         .map(|i| cfg.build(i, args.envs))
@@ -288,10 +276,17 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()?;
+    let mut base = match &args.config {
+        Some(p) => load_env_config(p)?,
+        None => EnvConfig::default(),
+    };
+    if let Some(s) = args.substeps {
+        base.catch.physics.substeps = s;
+    }
     let mut out = std::io::stdout().lock();
     let mut ours = Vec::new();
     for task in tasks {
-        let line = bench_task(args, task, &pool)?;
+        let line = bench_task(args, &base, task, &pool)?;
         writeln!(out, "{line}")?;
         ours.push(line);
     }

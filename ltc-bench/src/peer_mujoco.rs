@@ -41,11 +41,25 @@ impl Clock {
     }
 }
 
-/// CPU time of the calling thread in seconds (Linux `/proc/thread-self/schedstat`), if available.
-pub fn thread_cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+/// The run time in seconds recorded in a Linux `schedstat` file (its first field, in nanoseconds).
+fn schedstat_seconds(path: &Path) -> Option<f64> {
+    let s = std::fs::read_to_string(path).ok()?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
+}
+
+/// CPU time of the calling thread in seconds (Linux `/proc/thread-self/schedstat`), if available.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    schedstat_seconds(Path::new("/proc/thread-self/schedstat"))
+}
+
+/// CPU time of this process's live threads in seconds (the sum of `/proc/self/task/*/schedstat`), if available.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let mut total = 0.0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        total += schedstat_seconds(&task.ok()?.path().join("schedstat"))?;
+    }
+    Some(total)
 }
 
 impl MujocoPeer {
