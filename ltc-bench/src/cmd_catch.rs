@@ -76,9 +76,15 @@ pub fn describe_text(cfg: &CatchConfig) -> String {
     let _ = writeln!(s, "task {}: {}", cfg.task.id(), cfg.task.description());
     let _ = writeln!(
         s,
-        "control 60 Hz, {} physics step(s) of {:.5} s, episode {} steps",
+        "control 60 Hz, {} physics step(s) of {} solver iteration(s), integration step {:.5} s, mass matrices {}, episode {} steps",
         cfg.physics.substeps,
-        CONTROL_DT / cfg.physics.substeps as f32,
+        cfg.physics.num_solver_iterations,
+        CONTROL_DT / (cfg.physics.substeps * cfg.physics.num_solver_iterations) as f32,
+        if cfg.physics.multibody_dynamics_per_substep {
+            "per iteration"
+        } else {
+            "per physics step"
+        },
         cfg.episode_length
     );
     let _ = writeln!(
@@ -198,16 +204,19 @@ pub struct BenchEnvArgs {
     /// Stop after this many env steps instead of after `--seconds` (fixed work, for profiles).
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Physics steps per control step (default: the config's, 2).
+    /// Physics steps per control step (default: the config's, 1).
     #[arg(long)]
     pub substeps: Option<usize>,
+    /// rapier solver iterations per physics step (default: the config's, 2).
+    #[arg(long)]
+    pub solver_iters: Option<usize>,
     /// Experiment config for `[env.catch]`, `[env.hand]`, `[env.objects]` (default: built-in defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Seed of the envs and of the random actions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// The MuJoCo peer (its two-hand scene, run after the tasks; ratios are per core against its `flight` case).
+    /// The MuJoCo peer (its two-hand scene, run after the tasks; ratios are per core against its `flight` and `rest` cases).
     #[command(flatten)]
     pub peer: MujocoPeer,
     /// Runs per case of the MuJoCo peer (it reports the median).
@@ -256,7 +265,8 @@ fn bench_task(
     })?;
     Ok(json!({
         "bench": "env", "task": task.id(), "envs": args.envs, "threads": args.threads,
-        "substeps": cfg.catch.physics.substeps, "seconds": secs, "env_steps": steps, "episodes": episodes,
+        "substeps": cfg.catch.physics.substeps,
+        "solver_iterations": cfg.catch.physics.num_solver_iterations, "seconds": secs, "env_steps": steps, "episodes": episodes,
         "env_steps_per_s": steps as f64 / secs, "env_steps_per_cpu_s": cpu.map(|c| steps as f64 / c),
         "build_s": build_s, "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
     }))
@@ -280,9 +290,15 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
         Some(p) => load_env_config(p)?,
         None => EnvConfig::default(),
     };
+    if let Some(s) = args.solver_iters {
+        base.catch.physics.num_solver_iterations = s;
+    }
     if let Some(s) = args.substeps {
         base.catch.physics.substeps = s;
     }
+    base.catch
+        .validate()
+        .context("--substeps / --solver-iters")?;
     let mut out = std::io::stdout().lock();
     let mut ours = Vec::new();
     for task in tasks {
@@ -298,27 +314,31 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
         for v in &lines {
             writeln!(out, "{v}")?;
         }
-        let Some(peer) = random_rate(&lines, "flight") else {
-            continue;
-        };
-        for o in &ours {
-            let key = match clock {
-                Clock::Wall => "env_steps_per_s",
-                Clock::ThreadCpu => "env_steps_per_cpu_s",
-            };
-            let Some(mine) = o[key].as_f64() else {
+        for case in ["flight", "rest"] {
+            let Some(peer) = random_rate(&lines, case) else {
                 continue;
             };
-            // Wall rates are divided by the thread count to give a per-core figure; CPU-time rates already are.
-            let per_core = if clock == Clock::Wall {
-                mine / args.threads as f64
-            } else {
-                mine
-            };
-            let ratio = json!({ "ratio": "ltc env per core / mujoco two-hand scene (flight, random)",
-                "clock": clock.name(), "task": o["task"], "envs": args.envs, "threads": args.threads,
-                "ltc_per_core": per_core, "mujoco": peer, "value": per_core / peer });
-            writeln!(out, "{ratio}")?;
+            for o in &ours {
+                let key = match clock {
+                    Clock::Wall => "env_steps_per_s",
+                    Clock::ThreadCpu => "env_steps_per_cpu_s",
+                };
+                let Some(mine) = o[key].as_f64() else {
+                    continue;
+                };
+                // Wall rates are divided by the thread count to give a per-core figure; CPU-time rates already are.
+                let per_core = if clock == Clock::Wall {
+                    mine / args.threads as f64
+                } else {
+                    mine
+                };
+                let ratio = json!({
+                    "ratio": format!("ltc env per core / mujoco two-hand scene ({case}, random)"),
+                    "clock": clock.name(), "case": case, "task": o["task"], "envs": args.envs,
+                    "threads": args.threads, "ltc_per_core": per_core, "mujoco": peer,
+                    "value": per_core / peer });
+                writeln!(out, "{ratio}")?;
+            }
         }
     }
     Ok(())

@@ -81,6 +81,9 @@ pub struct BenchHandArgs {
     /// Keep the joints' `frictionloss` rows.
     #[arg(long)]
     pub frictionloss: bool,
+    /// Compute the mass matrices and free accelerations once per physics step, not at every solver iteration.
+    #[arg(long)]
+    pub dynamics_once_per_step: bool,
     /// CCD on the box.
     #[arg(long)]
     pub ccd: bool,
@@ -127,6 +130,7 @@ impl BenchHandArgs {
             num_internal_stabilization_iterations: self
                 .stab_iters
                 .unwrap_or(d.num_internal_stabilization_iterations),
+            multibody_dynamics_per_substep: !self.dynamics_once_per_step,
             ..d
         };
         Ok(HandConfig {

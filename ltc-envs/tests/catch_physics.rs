@@ -9,9 +9,10 @@ use rapier3d::math::{Rotation, Vector};
 
 const G: f32 = 9.81;
 
-fn env_with(task: Task, substeps: usize) -> CatchEnv {
+fn env_with(task: Task, substeps: usize, iterations: usize) -> CatchEnv {
     let mut cfg = CatchConfig::for_task(task);
     cfg.physics.substeps = substeps;
+    cfg.physics.num_solver_iterations = iterations;
     build_catch_env(
         &cfg,
         &HandConfig::default(),
@@ -20,6 +21,18 @@ fn env_with(task: Task, substeps: usize) -> CatchEnv {
         9,
     )
     .expect("build")
+}
+
+/// The default env of `task`.
+fn default_env(task: Task) -> CatchEnv {
+    let p = CatchConfig::default().physics;
+    env_with(task, p.substeps, p.num_solver_iterations)
+}
+
+/// The default integration step: one physics step of two solver iterations, 1/120 s each.
+fn default_h() -> f32 {
+    let p = CatchConfig::default().physics;
+    CONTROL_DT / (p.substeps * p.num_solver_iterations) as f32
 }
 
 /// Launches the object far from the hands and returns its positions after each of `steps` control steps.
@@ -40,45 +53,53 @@ fn free_fall_matches_the_analytic_drop_within_one_percent() {
     let start = Vector::new(1.5, 1.5, 10.0);
     let t = 1.0;
     let exact = 0.5 * G * t * t;
+    let default = CatchConfig::default().physics;
+    assert_eq!(
+        (default.substeps, default.num_solver_iterations),
+        (1, 2),
+        "the configurations below start with the default"
+    );
+    // (physics steps, solver iterations) per control step: the default, two literal 1/120 s steps, one 1/60 s.
     let mut errs = Vec::new();
-    for substeps in [1, 2] {
-        let mut env = env_with(Task::Underarm, substeps);
+    for (substeps, iterations) in [(1, 2), (2, 1), (1, 1)] {
+        let mut env = env_with(Task::Underarm, substeps, iterations);
         let p = flight(&mut env, start, Vector::ZERO, 60);
         let drop = start.z - p[59].z;
         let rel = (drop - exact).abs() / exact;
         // Semi-implicit Euler: z_n = z0 − g·h²·n(n+1)/2, i.e. g·h·t/2 further than the exact fall.
-        let h = CONTROL_DT / substeps as f32;
-        let n = (60 * substeps) as f32;
+        let h = CONTROL_DT / (substeps * iterations) as f32;
+        let n = (60 * substeps * iterations) as f32;
         let euler = 0.5 * G * h * h * n * (n + 1.0);
         assert!(
             (drop - euler).abs() < 1e-3,
-            "substeps {substeps}: drop {drop} vs symplectic Euler {euler}"
+            "{substeps}×{iterations}: drop {drop} vs symplectic Euler {euler}"
         );
         assert!((p[59].x - start.x).abs() < 1e-5 && (p[59].y - start.y).abs() < 1e-5);
         eprintln!(
-            "substeps {substeps}: drop after 1 s {drop:.4} m, exact {exact:.4} m, relative error {:.2} %",
+            "{substeps} step(s) × {iterations} iteration(s): drop after 1 s {drop:.4} m, exact {exact:.4} m, relative error {:.2} %",
             rel * 100.0
         );
         errs.push(rel);
     }
+    assert!(errs[0] < 0.01, "the default is within 1 %: {}", errs[0]);
     assert!(
         errs[1] < 0.01,
-        "the default two 1/120 s substeps are within 1 %: {}",
+        "two 1/120 s steps are within 1 %: {}",
         errs[1]
     );
     assert!(
-        errs[0] > 0.01,
+        errs[2] > 0.01,
         "one 1/60 s step is not (1.7 %): {}",
-        errs[0]
+        errs[2]
     );
 }
 
 #[test]
 fn a_launched_object_follows_the_ballistic_arc_until_it_lands() {
-    let mut env = env_with(Task::Underarm, 2);
+    let mut env = default_env(Task::Underarm);
     let (start, v0) = (Vector::new(1.2, 1.2, 1.0), Vector::new(0.6, -0.4, 3.0));
     let p = flight(&mut env, start, v0, 90);
-    let h = CONTROL_DT / 2.0;
+    let h = default_h();
     let radius = env.object().extents.iter().fold(0.0f32, |a, &b| a.max(b)) * 0.5;
     let mut landed = None;
     for (k, q) in p.iter().enumerate() {
@@ -120,7 +141,7 @@ fn hand_mass(env: &CatchEnv, i: usize) -> f32 {
 
 #[test]
 fn base_force_actions_push_each_hand_along_world_axes() {
-    let mut env = env_with(Task::Underarm, 2);
+    let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
     env.reset(Some(0), &mut obs);
     let before = [0, 1].map(|i| {
@@ -161,7 +182,7 @@ fn base_force_actions_push_each_hand_along_world_axes() {
 
 #[test]
 fn base_torque_actions_turn_the_hand_about_world_axes() {
-    let mut env = env_with(Task::Underarm, 2);
+    let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
     env.reset(Some(0), &mut obs);
     let r0 = env.hands()[0]
@@ -186,7 +207,7 @@ fn base_torque_actions_turn_the_hand_about_world_axes() {
 
 #[test]
 fn joint_target_actions_map_to_each_actuator_range() {
-    let mut env = env_with(Task::Underarm, 2);
+    let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
     env.reset(Some(0), &mut obs);
     let mut a = [0.0f32; 52];

@@ -1,8 +1,8 @@
 //! Guards for the patched rapier multibody path (`vendor/rapier3d/PATCHES.md`): the sparse mass-matrix assembly and
-//! the sparse `LᵀDL` solve against an independent dense assembly, and a contact-free free-base trajectory against
-//! the one upstream rapier 0.36.1 produced.
+//! the sparse `LᵀDL` solve against an independent dense assembly, a contact-free free-base trajectory against
+//! the one upstream rapier 0.36.1 produced, and the accuracy of holding the dynamics over a step's solver iterations.
 
-use ltc_envs::hand::{BaseMode, HandConfig, HandModel, HandScene, SceneKind};
+use ltc_envs::hand::{BaseMode, HandConfig, HandModel, HandScene, SceneKind, SolverConfig};
 use rapier3d::na::{DMatrix, DVector, Matrix3, Matrix6};
 use rapier3d::prelude::*;
 
@@ -11,9 +11,14 @@ use rapier3d::prelude::*;
 const UPSTREAM_TRAJECTORY: &str = include_str!("data/hand_free_trajectory_upstream.csv");
 
 fn free_hand() -> HandScene {
+    free_hand_with(SolverConfig::default())
+}
+
+fn free_hand_with(solver: SolverConfig) -> HandScene {
     let model = HandModel::embedded().expect("embedded hand loads");
     let cfg = HandConfig {
         base: BaseMode::Free,
+        solver,
         ..HandConfig::default()
     };
     HandScene::new(&model, &cfg, SceneKind::OneHand).expect("scene")
@@ -122,7 +127,11 @@ fn sparse_mass_matrix_and_solve_match_a_dense_assembly() {
 /// 1.5 s of a free-base hand without contacts (joint limits, the DIP couplings, base wrench, Coriolis and
 /// gyroscopic terms all active): joint angles (rad) and base position (m) every 10 control steps.
 fn trajectory() -> Vec<Vec<Real>> {
-    let mut s = free_hand();
+    trajectory_with(SolverConfig::default())
+}
+
+fn trajectory_with(solver: SolverConfig) -> Vec<Vec<Real>> {
+    let mut s = free_hand_with(solver);
     let mut rng = HandScene::rng(5);
     let mut rows = Vec::new();
     for step in 0..90 {
@@ -182,5 +191,61 @@ fn free_base_trajectory_matches_upstream_rapier() {
     assert!(
         worst_base < 1e-5,
         "base differs from upstream rapier by {worst_base} m"
+    );
+}
+
+/// Largest joint (rad) and base (m) differences between two trajectories.
+fn worst_difference(a: &[Vec<Real>], b: &[Vec<Real>]) -> (Real, Real) {
+    let (mut q, mut base) = (0.0_f32, 0.0_f32);
+    for (x, y) in a.iter().zip(b) {
+        let n = x.len() - 3;
+        for (u, v) in x[..n].iter().zip(&y[..n]) {
+            q = q.max((u - v).abs());
+        }
+        for (u, v) in x[n..].iter().zip(&y[n..]) {
+            base = base.max((u - v).abs());
+        }
+    }
+    (q, base)
+}
+
+/// `multibody_dynamics_per_substep = false` (change 9 of `PATCHES.md`, the catch tasks' default) holds the mass
+/// matrix and free accelerations over the solver iterations of a step. It must be exact with one iteration and, with
+/// two, as close to a fine reference (4 × 1/240 s, dynamics refreshed) as rapier's own two iterations.
+#[test]
+fn dynamics_once_per_step_is_as_accurate_as_refreshing_them() {
+    let cfg = |substeps, iterations, per_substep| SolverConfig {
+        substeps,
+        num_solver_iterations: iterations,
+        multibody_dynamics_per_substep: per_substep,
+        ..SolverConfig::default()
+    };
+    assert_eq!(
+        trajectory_with(cfg(1, 1, false)),
+        trajectory_with(cfg(1, 1, true)),
+        "with one solver iteration the flag changes nothing"
+    );
+    let fine = trajectory_with(cfg(4, 2, true));
+    let held = worst_difference(&trajectory_with(cfg(1, 2, false)), &fine);
+    let refreshed = worst_difference(&trajectory_with(cfg(1, 2, true)), &fine);
+    let literal = worst_difference(&trajectory_with(cfg(2, 1, true)), &fine);
+    let coarse = worst_difference(&trajectory_with(cfg(1, 1, true)), &fine);
+    eprintln!(
+        "against 4 × 1/240 s: held {held:?}, refreshed {refreshed:?}, 2 × 1/120 s {literal:?}, 1/60 s {coarse:?} (rad, m)"
+    );
+    // Measured: joints 0.0082 (held), 0.043 (refreshed), 0.028 (2 × 1/120 s), 0.070 rad (1/60 s); the base differs by
+    // 4.4–4.9e-5 m in every configuration.
+    assert!(
+        held.0 < literal.0 && held.0 < refreshed.0,
+        "joints: held {} rad vs 2 × 1/120 s {} rad and refreshed {} rad",
+        held.0,
+        literal.0,
+        refreshed.0
+    );
+    assert!(
+        held.1 < 1.5 * literal.1,
+        "base: held {} m vs 2 × 1/120 s {} m",
+        held.1,
+        literal.1
     );
 }

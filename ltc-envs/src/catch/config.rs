@@ -11,25 +11,34 @@ use super::task::{Task, TaskParams};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsConfig {
-    /// Physics steps per 1/60 s control step. Default 2 (two 1/120 s steps, as Bi-DexHands): the thrown object's
-    /// flight is the task, and semi-implicit Euler drops a falling body `g·dt·t/2` too far (1.7 % of the fall after
-    /// 1 s at 1/60 s, 0.8 % at 1/120 s; `tests/catch_physics.rs`). 1 is about twice as fast.
+    /// Physics steps (collision detection + solve) per 1/60 s control step. Default 1: one step whose two solver
+    /// iterations (below) integrate at 1/120 s. Semi-implicit Euler drops a falling body `g·h·t/2` too far for an
+    /// integration step h (1.7 % of the fall after 1 s at h = 1/60 s, 0.8 % at 1/120 s; `tests/catch_physics.rs`),
+    /// so the default keeps h = 1/120 s like Bi-DexHands' two 1/120 s steps; `substeps = 2` with one iteration is
+    /// that literally (~1.5× slower).
     pub substeps: usize,
-    /// rapier `num_solver_iterations`. Default 1 (rapier-notes: joint tracking as with 4).
+    /// rapier `num_solver_iterations`: substeps of the solver inside one physics step, each integrating velocities
+    /// and positions over `1/(60·substeps·num_solver_iterations)` s. Default 2.
     pub num_solver_iterations: usize,
     /// rapier `num_internal_pgs_iterations`. Default 4.
     pub num_internal_pgs_iterations: usize,
     /// Continuous collision detection on the object. Default true.
     pub object_ccd: bool,
+    /// Refresh the hands' mass matrices and free accelerations at every solver iteration (rapier's behaviour);
+    /// `false` computes them once per physics step and holds them over its solver iterations, as rapier already
+    /// holds the contact responses. Default false: as accurate against the 4-iteration 2 × 1/120 s reference as
+    /// two full 1/120 s steps (`ltc-bench bench hand --accuracy`, see `hand/README.md`), ~1.2× faster.
+    pub multibody_dynamics_per_substep: bool,
 }
 
 impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
-            substeps: 2,
-            num_solver_iterations: 1,
+            substeps: 1,
+            num_solver_iterations: 2,
             num_internal_pgs_iterations: 4,
             object_ccd: true,
+            multibody_dynamics_per_substep: false,
         }
     }
 }

@@ -136,6 +136,7 @@ impl CatchEnv {
         let ip = &mut world.integration_parameters;
         ip.dt = CONTROL_DT / cfg.physics.substeps as f32;
         ip.num_solver_iterations = cfg.physics.num_solver_iterations;
+        ip.multibody_dynamics_per_substep = cfg.physics.multibody_dynamics_per_substep;
         ip.num_internal_pgs_iterations = cfg.physics.num_internal_pgs_iterations;
         let ground = RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05));
         world.insert(

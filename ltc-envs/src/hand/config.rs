@@ -93,6 +93,9 @@ pub struct SolverConfig {
     pub num_internal_pgs_iterations: usize,
     /// rapier `num_internal_stabilization_iterations` (the unbiased relax pass after each solve). Default 1.
     pub num_internal_stabilization_iterations: usize,
+    /// Refresh the multibodies' mass matrices and free accelerations at every solver iteration (rapier's
+    /// behaviour); `false` computes them once per physics step. Default true.
+    pub multibody_dynamics_per_substep: bool,
 }
 
 impl Default for SolverConfig {
@@ -103,6 +106,7 @@ impl Default for SolverConfig {
             num_solver_iterations: 1,
             num_internal_pgs_iterations: 4,
             num_internal_stabilization_iterations: 1,
+            multibody_dynamics_per_substep: true,
         }
     }
 }
@@ -119,5 +123,6 @@ impl SolverConfig {
         params.num_solver_iterations = self.num_solver_iterations.max(1);
         params.num_internal_pgs_iterations = self.num_internal_pgs_iterations.max(1);
         params.num_internal_stabilization_iterations = self.num_internal_stabilization_iterations;
+        params.multibody_dynamics_per_substep = self.multibody_dynamics_per_substep;
     }
 }

@@ -52,19 +52,24 @@ pub struct CatalogObject {
     pub feature: [f32; 2],
     /// The surface points the feature was computed from (object frame, metres).
     pub surface_points: Vec<[f32; 3]>,
-    hull_points: Vec<Vec<Vector>>,
+    /// The convex pieces at scale 1.
+    hulls: Vec<ConvexPolyhedron>,
 }
 
 impl CatalogObject {
-    /// The convex pieces as shapes, scaled uniformly by `scale` (rebuilds the hulls; cache per scale if hot).
-    pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
-        self.hull_points
+    /// The convex pieces scaled uniformly by `scale` (points scaled in place: a uniform scale keeps the hull's faces
+    /// and normals, so nothing is re-hulled).
+    fn scaled_hulls(&self, scale: f32) -> Vec<ConvexPolyhedron> {
+        self.hulls
             .iter()
-            .filter_map(|p| {
-                ConvexPolyhedron::from_convex_hull(
-                    &p.iter().map(|v| *v * scale).collect::<Vec<_>>(),
-                )
-            })
+            .filter_map(|h| h.clone().scaled(Vector::splat(scale)))
+            .collect()
+    }
+
+    /// The convex pieces as shapes, scaled uniformly by `scale`.
+    pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
+        self.scaled_hulls(scale)
+            .into_iter()
             .map(SharedShape::new)
             .collect()
     }
@@ -75,16 +80,7 @@ impl CatalogObject {
         if (scale - 1.0).abs() < 1e-7 {
             return self.shape.clone();
         }
-        let scaled: Vec<ConvexPolyhedron> = self
-            .hull_points
-            .iter()
-            .filter_map(|p| {
-                ConvexPolyhedron::from_convex_hull(
-                    &p.iter().map(|v| *v * scale).collect::<Vec<_>>(),
-                )
-            })
-            .collect();
-        shape_from_hulls(&scaled)
+        shape_from_hulls(&self.scaled_hulls(scale))
     }
 
     /// Uniform-density mass properties at scale 1 ([`NOMINAL_DENSITY`]).
@@ -196,7 +192,7 @@ impl ObjectCatalog {
                 class: ShapeClass::Regular,
                 feature: [0.0; 2],
                 surface_points,
-                hull_points,
+                hulls: hs,
             });
         }
         let points: Vec<Vec<[f32; 3]>> = objects.iter().map(|o| o.surface_points.clone()).collect();
