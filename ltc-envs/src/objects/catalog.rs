@@ -54,6 +54,8 @@ pub struct CatalogObject {
     pub surface_points: Vec<[f32; 3]>,
     /// The convex pieces at scale 1.
     hulls: Vec<ConvexPolyhedron>,
+    /// [`CatalogObject::nominal_mass_properties`], computed once at load (every reset needs them).
+    nominal_mass: MassProperties,
 }
 
 impl CatalogObject {
@@ -85,7 +87,7 @@ impl CatalogObject {
 
     /// Uniform-density mass properties at scale 1 ([`NOMINAL_DENSITY`]).
     pub fn nominal_mass_properties(&self) -> MassProperties {
-        self.shape.mass_properties(NOMINAL_DENSITY)
+        self.nominal_mass
     }
 
     /// The colliders of one instance, to attach to one rigid body (e.g. [`ObjectsConfig::body_builder`]) at identity
@@ -180,19 +182,22 @@ impl ObjectCatalog {
                     surface_points.len()
                 )));
             }
+            let shape = shape_from_hulls(&hs);
+            let nominal_mass = shape.mass_properties(NOMINAL_DENSITY);
             objects.push(CatalogObject {
                 name: name.clone(),
                 model,
                 split: *split,
                 source: cfg.source,
                 path,
-                shape: shape_from_hulls(&hs),
+                shape,
                 extents: (hi - lo).to_array(),
                 num_pieces: hs.len(),
                 class: ShapeClass::Regular,
                 feature: [0.0; 2],
                 surface_points,
                 hulls: hs,
+                nominal_mass,
             });
         }
         let points: Vec<Vec<[f32; 3]>> = objects.iter().map(|o| o.surface_points.clone()).collect();
