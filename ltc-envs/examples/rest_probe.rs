@@ -18,7 +18,7 @@ fn main() {
         (1, 2, false),
         (1, 2, true),
         (1, 1, true),
-        (4, 2, true),
+        (4, 1, true),
     ];
     for (substeps, iterations, per_substep) in configs {
         for task in [Task::Underarm, Task::Abreast, Task::Overarm] {
