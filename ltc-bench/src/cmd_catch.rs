@@ -314,15 +314,15 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
         for v in &lines {
             writeln!(out, "{v}")?;
         }
+        let key = match clock {
+            Clock::Wall => "env_steps_per_s",
+            Clock::ThreadCpu => "env_steps_per_cpu_s",
+        };
         for case in ["flight", "rest"] {
             let Some(peer) = random_rate(&lines, case) else {
                 continue;
             };
             for o in &ours {
-                let key = match clock {
-                    Clock::Wall => "env_steps_per_s",
-                    Clock::ThreadCpu => "env_steps_per_cpu_s",
-                };
                 let Some(mine) = o[key].as_f64() else {
                     continue;
                 };

@@ -168,17 +168,8 @@ fn free_base_trajectory_matches_upstream_rapier() {
         .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
         .collect();
     assert_eq!(upstream.len(), rows.len());
-    let (mut worst_q, mut worst_base) = (0.0_f32, 0.0_f32);
-    for (a, b) in rows.iter().zip(&upstream) {
-        assert_eq!(a.len(), b.len());
-        let n = a.len() - 3;
-        for (x, y) in a[..n].iter().zip(&b[..n]) {
-            worst_q = worst_q.max((x - y).abs());
-        }
-        for (x, y) in a[n..].iter().zip(&b[n..]) {
-            worst_base = worst_base.max((x - y).abs());
-        }
-    }
+    assert!(rows.iter().zip(&upstream).all(|(a, b)| a.len() == b.len()));
+    let (worst_q, worst_base) = worst_difference(&rows, &upstream);
     eprintln!(
         "largest difference to upstream rapier: joints {worst_q:.2e} rad, base {worst_base:.2e} m"
     );

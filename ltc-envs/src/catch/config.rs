@@ -5,7 +5,9 @@
 use ltc_core::{ConfigError, check_positive, check_range};
 use serde::{Deserialize, Serialize};
 
+use super::env::CONTROL_DT;
 use super::task::{Task, TaskParams};
+use crate::hand::SolverConfig;
 
 /// How the step and the physics are integrated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,6 +31,21 @@ pub struct PhysicsConfig {
     /// holds the contact responses. Default false: as accurate against the 4-iteration 2 × 1/120 s reference as
     /// two full 1/120 s steps (`ltc-bench bench hand --accuracy`, see `hand/README.md`), ~1.2× faster.
     pub multibody_dynamics_per_substep: bool,
+}
+
+impl PhysicsConfig {
+    /// These settings as the hand's solver configuration (one mapping onto rapier's parameters:
+    /// [`SolverConfig::apply`]); the stabilization pass keeps its default.
+    pub fn solver(&self) -> SolverConfig {
+        SolverConfig {
+            control_dt: CONTROL_DT,
+            substeps: self.substeps,
+            num_solver_iterations: self.num_solver_iterations,
+            num_internal_pgs_iterations: self.num_internal_pgs_iterations,
+            multibody_dynamics_per_substep: self.multibody_dynamics_per_substep,
+            ..SolverConfig::default()
+        }
+    }
 }
 
 impl Default for PhysicsConfig {

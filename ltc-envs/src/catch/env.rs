@@ -133,11 +133,9 @@ impl CatchEnv {
         let params = cfg.resolved();
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
-        let ip = &mut world.integration_parameters;
-        ip.dt = CONTROL_DT / cfg.physics.substeps as f32;
-        ip.num_solver_iterations = cfg.physics.num_solver_iterations;
-        ip.multibody_dynamics_per_substep = cfg.physics.multibody_dynamics_per_substep;
-        ip.num_internal_pgs_iterations = cfg.physics.num_internal_pgs_iterations;
+        cfg.physics
+            .solver()
+            .apply(&mut world.integration_parameters);
         let ground = RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05));
         world.insert(
             ground,
