@@ -76,7 +76,7 @@ pub fn describe_text(cfg: &CatchConfig) -> String {
     let _ = writeln!(s, "task {}: {}", cfg.task.id(), cfg.task.description());
     let _ = writeln!(
         s,
-        "control 60 Hz, {} physics step(s) of {} solver iteration(s), integration step {:.5} s, mass matrices {}, episode {} steps",
+        "control 60 Hz, {} physics step(s) of {} solver iteration(s), integration step {:.5} s, mass matrices {}, Coriolis forces {}, episode {} steps",
         cfg.physics.substeps,
         cfg.physics.num_solver_iterations,
         CONTROL_DT / (cfg.physics.substeps * cfg.physics.num_solver_iterations) as f32,
@@ -84,6 +84,11 @@ pub fn describe_text(cfg: &CatchConfig) -> String {
             "per iteration"
         } else {
             "per physics step"
+        },
+        if cfg.physics.implicit_coriolis {
+            "semi-implicit"
+        } else {
+            "explicit"
         },
         cfg.episode_length
     );

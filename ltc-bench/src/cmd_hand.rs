@@ -84,6 +84,10 @@ pub struct BenchHandArgs {
     /// Compute the mass matrices and free accelerations once per physics step, not at every solver iteration.
     #[arg(long)]
     pub dynamics_once_per_step: bool,
+    /// Explicit Coriolis, centrifugal and gyroscopic forces (the catch tasks' default), not rapier's semi-implicit
+    /// solve with its energy check.
+    #[arg(long)]
+    pub explicit_coriolis: bool,
     /// CCD on the box.
     #[arg(long)]
     pub ccd: bool,
@@ -131,6 +135,7 @@ impl BenchHandArgs {
                 .stab_iters
                 .unwrap_or(d.num_internal_stabilization_iterations),
             multibody_dynamics_per_substep: !self.dynamics_once_per_step,
+            implicit_coriolis: !self.explicit_coriolis,
             ..d
         };
         Ok(HandConfig {

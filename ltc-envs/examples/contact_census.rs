@@ -1,9 +1,10 @@
 //! Per-object cost of a catch env step: steps one env per object with random actions and prints µs per step, the
 //! object's active contact pairs and solver contact points per step, the reset time and the hulls' vertex counts.
 //!
-//! `cargo run --release -p ltc-envs --example contact_census -- [TASK] [ENVS] [STEPS] [ITERS] [ONLY] [CCD] [PER_SUBSTEP]`
+//! `cargo run --release -p ltc-envs --example contact_census -- [TASK] [ENVS] [SUBSTEPS] [ITERS] [ONLY] [CCD] [PER_SUBSTEP] [IMPLICIT_CORIOLIS]`
 //! (defaults: `underarm`, 20 envs over the train objects, the config's physics; `ONLY` an env index or `x` for all;
-//! `CCD`, `PER_SUBSTEP` 1 or 0).
+//! `CCD`, `PER_SUBSTEP`, `IMPLICIT_CORIOLIS` 1 or 0). The last column is a fingerprint of every observation of the run (FNV-1a over the
+//! bits): a speed change that claims to be exact must leave it unchanged.
 
 // A diagnostic binary: its output is the point.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
@@ -35,6 +36,7 @@ fn main() {
     p.object_ccd = arg(6).map_or(p.object_ccd, |s| s == "1");
     p.multibody_dynamics_per_substep =
         arg(7).map_or(p.multibody_dynamics_per_substep, |s| s == "1");
+    p.implicit_coriolis = arg(8).map_or(p.implicit_coriolis, |s| s == "1");
     let mut total = (0.0, 0);
     for index in (0..count).filter(|i| only.is_none_or(|o| o == *i)) {
         let mut env = build_catch_env(
@@ -45,7 +47,7 @@ fn main() {
             count,
         )
         .expect("build the catch env");
-        let (us, pairs, points, resets) = random_steps(&mut env, 1500);
+        let (us, pairs, points, resets, fingerprint) = random_steps(&mut env, 1500);
         let reset_us = time_resets(&mut env, 300);
         total = (total.0 + us, total.1 + 1);
         let w = env.world();
@@ -60,7 +62,7 @@ fn main() {
             })
             .collect();
         println!(
-            "{index:>2} {:<12} {us:>6.1} us/step  object pairs {pairs:>4.1} points {points:>5.1}  resets {resets:>3} ({reset_us:.1} us each)  hull vertices {hulls:?}",
+            "{index:>2} {:<12} {us:>6.1} us/step  object pairs {pairs:>4.1} points {points:>5.1}  resets {resets:>3} ({reset_us:.1} us each)  hull vertices {hulls:?}  obs {fingerprint:016x}",
             env.object().name
         );
     }
@@ -68,14 +70,15 @@ fn main() {
 }
 
 /// Steps `n` random actions (resetting finished episodes); returns µs per step, the object's active contact pairs
-/// and solver contact points per step, and the number of resets.
-fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize) {
+/// and solver contact points per step, the number of resets and the observations' fingerprint.
+fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize, u64) {
     let mut obs = vec![0.0; env.spec().obs_dim];
     env.reset(Some(0), &mut obs);
     let mut rng = rand::rngs::StdRng::seed_from_u64(1);
     let obj = env.object_body();
     let (mut pairs, mut points, mut resets) = (0usize, 0usize, 0usize);
     let mut elapsed = std::time::Duration::ZERO;
+    let mut fingerprint = 0xcbf2_9ce4_8422_2325_u64;
     for _ in 0..n {
         let a: Vec<f32> = (0..52).map(|_| rng.random_range(-1.0..1.0)).collect();
         let t = std::time::Instant::now();
@@ -85,6 +88,9 @@ fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize) {
             resets += 1;
         }
         elapsed += t.elapsed();
+        for x in &obs {
+            fingerprint = (fingerprint ^ u64::from(x.to_bits())).wrapping_mul(0x0100_0000_01b3);
+        }
         let w = env.world();
         for p in w.narrow_phase.contact_pairs() {
             let touches =
@@ -105,6 +111,7 @@ fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize) {
         pairs as f64 / f,
         points as f64 / f,
         resets,
+        fingerprint,
     )
 }
 

@@ -240,3 +240,33 @@ fn dynamics_once_per_step_is_as_accurate_as_refreshing_them() {
         literal.1
     );
 }
+
+/// `implicit_coriolis = false` (the catch tasks' default) makes the Coriolis, centrifugal and gyroscopic forces
+/// explicit (rapier's energy check already falls back to that in most catch steps). In the catch tasks' step (one
+/// step of two held 1/120 s iterations) it must stay as close to the fine reference (4 × 1/240 s, semi-implicit,
+/// dynamics refreshed) as the semi-implicit solve, and it must change the trajectory (the flag is wired).
+#[test]
+fn explicit_coriolis_is_as_accurate_as_the_semi_implicit_solve() {
+    let cfg = |substeps, iterations, per_substep, implicit_coriolis| SolverConfig {
+        substeps,
+        num_solver_iterations: iterations,
+        multibody_dynamics_per_substep: per_substep,
+        implicit_coriolis,
+        ..SolverConfig::default()
+    };
+    let fine = trajectory_with(cfg(4, 2, true, true));
+    let explicit = trajectory_with(cfg(1, 2, false, false));
+    let implicit = trajectory_with(cfg(1, 2, false, true));
+    assert_ne!(explicit, implicit, "the flag changes the dynamics");
+    let e = worst_difference(&explicit, &fine);
+    let i = worst_difference(&implicit, &fine);
+    let between = worst_difference(&explicit, &implicit);
+    eprintln!(
+        "against 4 × 1/240 s: explicit {e:?}, semi-implicit {i:?}; explicit vs semi-implicit {between:?} (rad, m)"
+    );
+    // Measured: joints 0.00824 (explicit) vs 0.00825 rad, base 2.7e-5 vs 4.9e-5 m; the two differ by 9e-5 rad.
+    assert!(
+        e.0 < 1.5 * i.0 && e.1 < 1.5 * i.1,
+        "explicit {e:?} vs semi-implicit {i:?} (rad, m)"
+    );
+}

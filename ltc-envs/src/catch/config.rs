@@ -31,6 +31,12 @@ pub struct PhysicsConfig {
     /// holds the contact responses. Default false: as accurate against the 4-iteration 2 × 1/120 s reference as
     /// two full 1/120 s steps (`ltc-bench bench hand --accuracy`, see `hand/README.md`), ~1.2× faster.
     pub multibody_dynamics_per_substep: bool,
+    /// Treat the hands' Coriolis, centrifugal and gyroscopic forces semi-implicitly (rapier's behaviour) instead
+    /// of as explicit forces. Default false: in a random-action catch episode rapier's energy check rejected the
+    /// semi-implicit solve in ~96 % of the steps and re-solved with the plain mass matrix, which is what `false`
+    /// does directly (MuJoCo's default Euler integrator is explicit in them too); joint springs and damping stay
+    /// implicit. ~1.1× faster, accuracy in `hand/README.md`.
+    pub implicit_coriolis: bool,
 }
 
 impl PhysicsConfig {
@@ -43,6 +49,7 @@ impl PhysicsConfig {
             num_solver_iterations: self.num_solver_iterations,
             num_internal_pgs_iterations: self.num_internal_pgs_iterations,
             multibody_dynamics_per_substep: self.multibody_dynamics_per_substep,
+            implicit_coriolis: self.implicit_coriolis,
             ..SolverConfig::default()
         }
     }
@@ -56,6 +63,7 @@ impl Default for PhysicsConfig {
             num_internal_pgs_iterations: 4,
             object_ccd: true,
             multibody_dynamics_per_substep: false,
+            implicit_coriolis: false,
         }
     }
 }

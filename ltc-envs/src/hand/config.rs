@@ -96,6 +96,11 @@ pub struct SolverConfig {
     /// Refresh the multibodies' mass matrices and free accelerations at every solver iteration (rapier's
     /// behaviour); `false` computes them once per physics step. Default true.
     pub multibody_dynamics_per_substep: bool,
+    /// Treat the multibodies' Coriolis, centrifugal and gyroscopic forces semi-implicitly (rapier's behaviour:
+    /// solve with the Coriolis-augmented mass matrix, with an energy check that falls back to the plain one);
+    /// `false` makes them explicit forces solved with the plain mass matrix (MuJoCo's Euler integrator; joint
+    /// springs and damping stay implicit). Default true.
+    pub implicit_coriolis: bool,
 }
 
 impl Default for SolverConfig {
@@ -107,6 +112,7 @@ impl Default for SolverConfig {
             num_internal_pgs_iterations: 4,
             num_internal_stabilization_iterations: 1,
             multibody_dynamics_per_substep: true,
+            implicit_coriolis: true,
         }
     }
 }
@@ -124,5 +130,6 @@ impl SolverConfig {
         params.num_internal_pgs_iterations = self.num_internal_pgs_iterations.max(1);
         params.num_internal_stabilization_iterations = self.num_internal_stabilization_iterations;
         params.multibody_dynamics_per_substep = self.multibody_dynamics_per_substep;
+        params.multibody_implicit_coriolis = self.implicit_coriolis;
     }
 }
