@@ -55,9 +55,7 @@ fn main() {
             .colliders()
             .iter()
             .map(|&c| {
-                w.colliders[c]
-                    .shape()
-                    .as_convex_polyhedron()
+                ltc_envs::objects::polyhedron_of(w.colliders[c].shape())
                     .map_or(0, |h| h.points().len())
             })
             .collect();

@@ -36,7 +36,7 @@ fn lowest_point(world: &PhysicsWorld, body: RigidBodyHandle) -> f32 {
         .filter_map(|h| {
             let c = &world.colliders[*h];
             let pose = c.position();
-            let hull = c.shape().as_convex_polyhedron()?;
+            let hull = ltc_envs::objects::polyhedron_of(c.shape())?;
             Some(
                 hull.points()
                     .iter()

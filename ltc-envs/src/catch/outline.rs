@@ -76,7 +76,7 @@ fn shape_points(shape: &dyn Shape, pose: &Pose, out: &mut Vec<Vec<Vector>>) {
         ring(*pose * c.segment.b, c.radius, &mut pts);
     } else if let Some(c) = shape.as_cuboid() {
         corners(-c.half_extents, c.half_extents, pose, &mut pts);
-    } else if let Some(c) = shape.as_convex_polyhedron() {
+    } else if let Some(c) = crate::objects::polyhedron_of(shape) {
         pts.extend(c.points().iter().map(|p| *pose * *p));
     } else {
         let a = shape.compute_local_aabb();

@@ -2,6 +2,7 @@
 //! class and 2-D feature, plus the env-to-object assignment of META training.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +14,7 @@ use rapier3d::parry::shape::ConvexPolyhedron;
 use super::config::{ObjectSource, ObjectsConfig, SplitSelection};
 use super::embedded::embedded_pieces;
 use super::error::{ObjectError, ObjectResult};
+use super::fast_hull::{ClimbingHull, HullGraph};
 use super::features::{
     GeometricDescriptor, ShapeClass, ShapeEncoder, ShapeFeatures, fit_shape_features,
     sample_surface,
@@ -54,6 +56,8 @@ pub struct CatalogObject {
     pub surface_points: Vec<[f32; 3]>,
     /// The convex pieces at scale 1.
     hulls: Vec<ConvexPolyhedron>,
+    /// Their vertex graphs, shared by every scaled instance ([`ClimbingHull`]).
+    graphs: Vec<Arc<HullGraph>>,
     /// [`CatalogObject::nominal_mass_properties`], computed once at load (every reset needs them).
     nominal_mass: MassProperties,
 }
@@ -68,11 +72,13 @@ impl CatalogObject {
             .collect()
     }
 
-    /// The convex pieces as shapes, scaled uniformly by `scale`.
+    /// The convex pieces as collision shapes ([`ClimbingHull`]: the hull with a hill-climbing support function),
+    /// scaled uniformly by `scale`.
     pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
         self.scaled_hulls(scale)
             .into_iter()
-            .map(SharedShape::new)
+            .zip(&self.graphs)
+            .map(|(h, g)| SharedShape::new(ClimbingHull::new(h, g.clone())))
             .collect()
     }
 
@@ -196,6 +202,7 @@ impl ObjectCatalog {
                 class: ShapeClass::Regular,
                 feature: [0.0; 2],
                 surface_points,
+                graphs: hs.iter().map(|h| Arc::new(HullGraph::new(h))).collect(),
                 hulls: hs,
                 nominal_mass,
             });

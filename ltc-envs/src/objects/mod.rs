@@ -12,6 +12,7 @@ mod catalog;
 mod config;
 mod embedded;
 mod error;
+mod fast_hull;
 mod features;
 mod geometry;
 mod mesh;
@@ -26,6 +27,7 @@ pub use config::{
 };
 pub use embedded::embedded_pieces;
 pub use error::{ObjectError, ObjectResult};
+pub use fast_hull::{ClimbingHull, HullGraph, polyhedron_of};
 pub use features::{
     GeometricDescriptor, HullPlanes, ShapeClass, ShapeEncoder, ShapeFeatures, extent_ratios,
     fit_shape_features, name_clusters, sample_surface,
