@@ -79,7 +79,7 @@ pub fn describe_text(cfg: &CatchConfig) -> String {
         "control 60 Hz, {} physics step(s) of {} solver iteration(s), integration step {:.5} s, mass matrices {}, Coriolis forces {}, episode {} steps",
         cfg.physics.substeps,
         cfg.physics.num_solver_iterations,
-        CONTROL_DT / (cfg.physics.substeps * cfg.physics.num_solver_iterations) as f32,
+        cfg.physics.solver().physics_dt() / cfg.physics.num_solver_iterations as f32,
         if cfg.physics.multibody_dynamics_per_substep {
             "per iteration"
         } else {

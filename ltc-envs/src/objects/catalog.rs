@@ -75,10 +75,14 @@ impl CatalogObject {
     /// The convex pieces as collision shapes ([`ClimbingHull`]: the hull with a hill-climbing support function),
     /// scaled uniformly by `scale`.
     pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
-        self.scaled_hulls(scale)
-            .into_iter()
+        // Each hull is paired with its own graph before a failed scale could drop it.
+        self.hulls
+            .iter()
             .zip(&self.graphs)
-            .map(|(h, g)| SharedShape::new(ClimbingHull::new(h, g.clone())))
+            .filter_map(|(h, g)| {
+                let h = h.clone().scaled(Vector::splat(scale))?;
+                Some(SharedShape::new(ClimbingHull::new(h, g.clone())))
+            })
             .collect()
     }
 
