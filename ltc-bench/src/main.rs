@@ -19,6 +19,11 @@ use clap::{Parser, Subcommand};
 
 use crate::config::InputError;
 
+/// mimalloc instead of the system allocator: the physics step allocates and frees small buffers, and with 64 envs
+/// per thread the system allocator's shared free lists interleave the worlds' memory (`ltc-envs/src/hand/README.md`).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Learning to throw and catch with two dexterous hands: experiments, configs and benchmarks.
 #[derive(Debug, Parser)]
 #[command(name = "ltc-bench", version, about)]
