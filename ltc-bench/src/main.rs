@@ -19,8 +19,8 @@ use clap::{Parser, Subcommand};
 
 use crate::config::InputError;
 
-/// mimalloc instead of the system allocator: the physics step allocates and frees small buffers, and with 64 envs
-/// per thread the system allocator's shared free lists interleave the worlds' memory (`ltc-envs/src/hand/README.md`).
+/// mimalloc instead of the system allocator: the physics step allocates and frees small buffers every step, and
+/// with mimalloc `bench env` ran ~10 % faster with 64 envs and ~3 % with one (`ltc-envs/src/hand/README.md`).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
