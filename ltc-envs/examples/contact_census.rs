@@ -51,17 +51,23 @@ fn main() {
         let reset_us = time_resets(&mut env, 300);
         total = (total.0 + us, total.1 + 1);
         let w = env.world();
-        let hulls: Vec<usize> = w.bodies[env.object_body()]
+        // Vertices per hull piece; `capsule` for a capsule piece.
+        let hulls: Vec<String> = w.bodies[env.object_body()]
             .colliders()
             .iter()
             .map(|&c| {
-                ltc_envs::objects::polyhedron_of(w.colliders[c].shape())
-                    .map_or(0, |h| h.points().len())
+                let shape = w.colliders[c].shape();
+                match ltc_envs::objects::polyhedron_of(shape) {
+                    Some(h) => h.points().len().to_string(),
+                    None if shape.as_capsule().is_some() => "capsule".into(),
+                    None => "other".into(),
+                }
             })
             .collect();
         println!(
-            "{index:>2} {:<12} {us:>6.1} us/step  object pairs {pairs:>4.1} points {points:>5.1}  resets {resets:>3} ({reset_us:.1} us each)  hull vertices {hulls:?}  obs {fingerprint:016x}",
-            env.object().name
+            "{index:>2} {:<12} {us:>6.1} us/step  object pairs {pairs:>4.1} points {points:>5.1}  resets {resets:>3} ({reset_us:.1} us each)  pieces [{}]  obs {fingerprint:016x}",
+            env.object().name,
+            hulls.join(", ")
         );
     }
     println!("mean {:.1} us/step", total.0 / total.1.max(1) as f64);

@@ -28,7 +28,7 @@ struct Trace {
     left_palm: bool,
 }
 
-/// Lowest z of the hull vertices of all colliders of `body` in the world.
+/// Lowest z of all colliders of `body` in the world: their hull vertices, or a capsule's lower end minus its radius.
 fn lowest_point(world: &PhysicsWorld, body: RigidBodyHandle) -> f32 {
     world.bodies[body]
         .colliders()
@@ -36,6 +36,10 @@ fn lowest_point(world: &PhysicsWorld, body: RigidBodyHandle) -> f32 {
         .filter_map(|h| {
             let c = &world.colliders[*h];
             let pose = c.position();
+            if let Some(cap) = c.shape().as_capsule() {
+                let (a, b) = (*pose * cap.segment.a, *pose * cap.segment.b);
+                return Some(a.z.min(b.z) - cap.radius);
+            }
             let hull = ltc_envs::objects::polyhedron_of(c.shape())?;
             Some(
                 hull.points()

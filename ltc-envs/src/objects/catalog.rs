@@ -9,10 +9,10 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::geometry::{ColliderBuilder, SharedShape};
 use rapier3d::math::Vector;
 use rapier3d::parry::mass_properties::MassProperties;
-use rapier3d::parry::shape::ConvexPolyhedron;
+use rapier3d::parry::shape::{Capsule, ConvexPolyhedron};
 
 use super::config::{ObjectSource, ObjectsConfig, SplitSelection};
-use super::embedded::embedded_pieces;
+use super::embedded::embedded_object;
 use super::error::{ObjectError, ObjectResult};
 use super::fast_hull::{ClimbingHull, HullGraph};
 use super::features::{
@@ -58,6 +58,9 @@ pub struct CatalogObject {
     hulls: Vec<ConvexPolyhedron>,
     /// Their vertex graphs, shared by every scaled instance ([`ClimbingHull`]).
     graphs: Vec<Arc<HullGraph>>,
+    /// Per piece, the capsule the hull samples where the piece is a capsule by construction (embedded banana and
+    /// pen): such a piece collides as that capsule ([`CatalogObject::scaled_pieces`]).
+    capsules: Vec<Option<Capsule>>,
     /// [`CatalogObject::nominal_mass_properties`], computed once at load (every reset needs them).
     nominal_mass: MassProperties,
 }
@@ -72,16 +75,25 @@ impl CatalogObject {
             .collect()
     }
 
-    /// The convex pieces as collision shapes ([`ClimbingHull`]: the hull with a hill-climbing support function),
-    /// scaled uniformly by `scale`.
+    /// The pieces as collision shapes, scaled uniformly by `scale`: a capsule primitive where the piece is a
+    /// capsule by construction (its hull only samples it; parry's capsule queries are exact and far cheaper than a
+    /// 130-vertex polyhedron's), otherwise the hull with a hill-climbing support function ([`ClimbingHull`]).
     pub fn scaled_pieces(&self, scale: f32) -> Vec<SharedShape> {
-        // Each hull is paired with its own graph before a failed scale could drop it.
+        // Each hull is paired with its own graph and capsule before a failed scale could drop it.
         self.hulls
             .iter()
             .zip(&self.graphs)
-            .filter_map(|(h, g)| {
-                let h = h.clone().scaled(Vector::splat(scale))?;
-                Some(SharedShape::new(ClimbingHull::new(h, g.clone())))
+            .zip(&self.capsules)
+            .filter_map(|((h, g), c)| match c {
+                Some(c) => Some(SharedShape::new(Capsule::new(
+                    c.segment.a * scale,
+                    c.segment.b * scale,
+                    c.radius * scale,
+                ))),
+                None => {
+                    let h = h.clone().scaled(Vector::splat(scale))?;
+                    Some(SharedShape::new(ClimbingHull::new(h, g.clone())))
+                }
             })
             .collect()
     }
@@ -133,10 +145,16 @@ pub struct ObjectCatalog {
     selected: Vec<usize>,
 }
 
-fn build_pieces(
-    cfg: &ObjectsConfig,
-    name: &str,
-) -> ObjectResult<(Vec<Vec<Vector>>, String, Option<PathBuf>)> {
+/// An object's convex pieces (point sets), its capsule pieces ([`embedded_object`]; none from a mesh), model
+/// folder and collision-mesh path (mesh source only).
+type Pieces = (
+    Vec<Vec<Vector>>,
+    Vec<Option<Capsule>>,
+    String,
+    Option<PathBuf>,
+);
+
+fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
     let spec = find_spec(name).ok_or_else(|| {
         ltc_core::ConfigError::new(
             "objects",
@@ -144,11 +162,20 @@ fn build_pieces(
         )
     })?;
     match cfg.source {
-        ObjectSource::Embedded => Ok((embedded_pieces(spec), spec.model.to_string(), None)),
+        ObjectSource::Embedded => {
+            let (pieces, capsules) = embedded_object(spec);
+            Ok((pieces, capsules, spec.model.to_string(), None))
+        }
         ObjectSource::Dir => {
             let (mut pieces, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
             recentre(&mut pieces);
-            Ok((pieces, spec.model.to_string(), Some(info.collision_mesh)))
+            let capsules = vec![None; pieces.len()];
+            Ok((
+                pieces,
+                capsules,
+                spec.model.to_string(),
+                Some(info.collision_mesh),
+            ))
         }
     }
 }
@@ -176,7 +203,7 @@ impl ObjectCatalog {
             .collect();
         let mut objects = Vec::with_capacity(names.len());
         for (name, split) in &names {
-            let (pieces, model, path) = build_pieces(cfg, name)?;
+            let (pieces, capsules, model, path) = build_pieces(cfg, name)?;
             let hs = hulls(name, &pieces)?;
             let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
             let (lo, hi) = bounds(&hull_points);
@@ -207,6 +234,7 @@ impl ObjectCatalog {
                 feature: [0.0; 2],
                 surface_points,
                 graphs: hs.iter().map(|h| Arc::new(HullGraph::new(h))).collect(),
+                capsules,
                 hulls: hs,
                 nominal_mass,
             });
@@ -314,5 +342,66 @@ mod tests {
         }
         assert!(a.windows(2).all(|w| w[0] <= w[1]));
         assert!(assign_blocks(&[], 5).is_empty());
+    }
+}
+
+#[cfg(test)]
+mod capsule_tests {
+    use super::*;
+    use rapier3d::parry::query::PointQuery;
+    use rapier3d::parry::shape::SupportMap;
+
+    /// The embedded banana and pen collide as the capsules their hulls sample: every hull vertex lies on or just
+    /// inside the capsule (sphere samples leaning along a tilted axis sit up to a sampling gap inside; 0.2 % slack
+    /// for the fit to the measured extents), and in every direction the capsule reaches at most a sampling gap
+    /// beyond the hull.
+    /// Every other embedded object collides as its hulls.
+    #[test]
+    fn capsule_built_objects_collide_as_the_capsules_their_hulls_sample() {
+        let cfg = ObjectsConfig::default();
+        let catalog = ObjectCatalog::load(&cfg).expect("embedded catalog");
+        let mut checked = 0;
+        for o in catalog.objects() {
+            let capsule_built = matches!(o.name.as_str(), "banana" | "pen");
+            assert_eq!(
+                o.capsules.iter().all(Option::is_some),
+                capsule_built,
+                "{}",
+                o.name
+            );
+            let shapes = o.scaled_pieces(1.02);
+            assert_eq!(shapes.len(), o.hulls.len(), "{}", o.name);
+            for ((s, h), c) in shapes.iter().zip(&o.hulls).zip(&o.capsules) {
+                let Some(c) = c else {
+                    assert!(s.as_shape::<ClimbingHull>().is_some(), "{}", o.name);
+                    continue;
+                };
+                let cap = s.as_capsule().expect("a capsule shape");
+                assert!((cap.radius - 1.02 * c.radius).abs() < 1e-6);
+                for p in h.points() {
+                    let d = c.segment.project_local_point(*p, true).point.distance(*p);
+                    assert!(
+                        d > 0.95 * c.radius && d < 1.002 * c.radius,
+                        "{}: {d} vs {}",
+                        o.name,
+                        c.radius
+                    );
+                }
+                for i in 0..200 {
+                    let t = i as f32 * 0.731;
+                    let dir = Vector::new(t.sin() * (0.37 * t).cos(), t.cos(), (1.3 * t).sin())
+                        .normalize();
+                    let gap =
+                        c.local_support_point(dir).dot(dir) - h.local_support_point(dir).dot(dir);
+                    assert!(
+                        gap > -1e-6 && gap < 0.05 * c.radius,
+                        "{}: gap {gap}",
+                        o.name
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 5, "four banana pieces and the pen");
     }
 }

@@ -4,6 +4,7 @@
 //! proportions matter because of the final fit.
 
 use rapier3d::math::Vector;
+use rapier3d::parry::shape::Capsule;
 
 use super::geometry::{capsule, cuboid, cylinder_z, dish, ellipsoid, fit_to_extents, sphere};
 use super::table::ObjectSpec;
@@ -20,8 +21,11 @@ fn hull_of(parts: Vec<Vec<Vector>>) -> Vec<Vec<Vector>> {
     vec![parts.into_iter().flatten().collect()]
 }
 
+/// A capsule piece in builder units: segment end points and radius.
+type Axis = (Vector, Vector, f32);
+
 /// A banana: four capsules along a circular arc in the xy plane (chord 160, sagitta 38, radius 18.5).
-fn banana() -> Vec<Vec<Vector>> {
+fn banana() -> Vec<Axis> {
     let (half_chord, sag, r) = (80.0_f32, 38.0_f32, 18.5);
     let radius = (half_chord * half_chord + sag * sag) / (2.0 * sag);
     let half_angle = (half_chord / radius).asin();
@@ -32,7 +36,16 @@ fn banana() -> Vec<Vec<Vector>> {
             centre + v(radius * a.sin(), radius * a.cos(), 0.0)
         })
         .collect();
-    pts.windows(2).map(|w| capsule(w[0], w[1], r)).collect()
+    pts.windows(2).map(|w| (w[0], w[1], r)).collect()
+}
+
+/// The objects built from capsules alone (builder units): their pieces collide as capsule primitives.
+fn capsule_axes(name: &str) -> Option<Vec<Axis>> {
+    match name {
+        "banana" => Some(banana()),
+        "pen" => Some(vec![(v(-64.0, 0.0, 0.0), v(64.0, 0.0, 0.0), 8.5)]),
+        _ => None,
+    }
 }
 
 /// A cup or mug: base disc, 12 vertical wall sectors and a three-bar handle on +x.
@@ -106,6 +119,13 @@ fn washer() -> Vec<Vec<Vector>> {
 
 /// The convex pieces of object `spec`, fitted to its measured extents (metres, centred at the origin).
 pub fn embedded_pieces(spec: &ObjectSpec) -> Vec<Vec<Vector>> {
+    embedded_object(spec).0
+}
+
+/// [`embedded_pieces`] and, per piece, the exact capsule it samples where the object is built from capsules (the
+/// banana, the pen) and the fit to the measured extents scales all three axes alike (within 0.1 %; a non-uniform
+/// scale would turn a capsule into something else); `None` for every other piece.
+pub fn embedded_object(spec: &ObjectSpec) -> (Vec<Vec<Vector>>, Vec<Option<Capsule>>) {
     let e = spec.extents_mm;
     let mut pieces = match spec.name {
         "apple" | "peach" | "orange" => vec![ellipsoid(Vector::ZERO, Vector::from_array(e) * 0.5)],
@@ -122,8 +142,11 @@ pub fn embedded_pieces(spec: &ObjectSpec) -> Vec<Vec<Vector>> {
             sphere(v(0.0, -17.0, 0.0), 33.0),
             sphere(v(0.0, 28.0, 0.0), 22.0),
         ]),
-        "banana" => banana(),
-        "pen" => vec![capsule(v(-64.0, 0.0, 0.0), v(64.0, 0.0, 0.0), 8.5)],
+        "banana" | "pen" => capsule_axes(spec.name)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(a, b, r)| capsule(a, b, r))
+            .collect(),
         "mug" => cup(94.0, 82.0, 24.0),
         "cup" => cup(82.0, 68.0, 25.0),
         "bowl" => dish(40.0, 81.0, 56.0, 5.0, 16),
@@ -135,8 +158,24 @@ pub fn embedded_pieces(spec: &ObjectSpec) -> Vec<Vec<Vector>> {
         // poker (card box), pie (snack box), sugar (stick pack box), remote: boxes.
         _ => boxed(e),
     };
-    fit_to_extents(&mut pieces, Vector::from_array(e) * 1e-3);
-    pieces
+    let (centre, scale) = fit_to_extents(&mut pieces, Vector::from_array(e) * 1e-3);
+    let uniform = scale.max_element() - scale.min_element() <= 1e-3 * scale.max_element();
+    let capsules = match capsule_axes(spec.name) {
+        Some(axes) if uniform && axes.len() == pieces.len() => {
+            let k = (scale.x + scale.y + scale.z) / 3.0;
+            axes.into_iter()
+                .map(|(a, b, r)| {
+                    Some(Capsule::new(
+                        (a - centre) * scale,
+                        (b - centre) * scale,
+                        r * k,
+                    ))
+                })
+                .collect()
+        }
+        _ => vec![None; pieces.len()],
+    };
+    (pieces, capsules)
 }
 
 #[cfg(test)]

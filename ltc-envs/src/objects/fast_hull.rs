@@ -109,13 +109,20 @@ impl HullGraph {
 pub struct ClimbingHull {
     hull: ConvexPolyhedron,
     graph: Arc<HullGraph>,
+    /// `hull.compute_local_aabb()`, computed once (rapier's CCD asks for it every step; it scans every vertex).
+    local_aabb: Aabb,
 }
 
 impl ClimbingHull {
     /// Wraps `hull`; `graph` must be [`HullGraph::new`] of `hull` or of a uniformly, positively scaled copy of it.
     pub fn new(hull: ConvexPolyhedron, graph: Arc<HullGraph>) -> Self {
         debug_assert_eq!(graph.offsets.len(), hull.points().len() + 1);
-        Self { hull, graph }
+        let local_aabb = hull.compute_local_aabb();
+        Self {
+            hull,
+            graph,
+            local_aabb,
+        }
     }
 
     /// The wrapped polyhedron.
@@ -174,7 +181,7 @@ impl RayCast for ClimbingHull {
 
 impl Shape for ClimbingHull {
     fn compute_local_aabb(&self) -> Aabb {
-        self.hull.compute_local_aabb()
+        self.local_aabb
     }
 
     fn compute_local_bounding_sphere(&self) -> BoundingSphere {

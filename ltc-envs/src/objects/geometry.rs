@@ -63,11 +63,15 @@ pub fn recentre(pieces: &mut [Vec<Vector>]) {
 }
 
 /// Scales the pieces per axis so that their bounding box has exactly `extents` (metres), centred at the origin.
-pub fn fit_to_extents(pieces: &mut [Vec<Vector>], extents: Vector) {
-    recentre(pieces);
+/// Returns the map applied, `p ↦ (p − centre) · scale`, as `(centre, scale)`.
+pub fn fit_to_extents(pieces: &mut [Vec<Vector>], extents: Vector) -> (Vector, Vector) {
+    let (lo, hi) = bounds(pieces);
+    let centre = (lo + hi) * 0.5;
+    pieces.iter_mut().flatten().for_each(|p| *p -= centre);
     let (lo, hi) = bounds(pieces);
     let s = extents / (hi - lo).max(Vector::splat(1e-9));
     pieces.iter_mut().flatten().for_each(|p| *p *= s);
+    (centre, s)
 }
 
 /// Convex hulls of the pieces; `object` names the object in errors.
