@@ -52,7 +52,7 @@ fn main() {
         total = (total.0 + us, total.1 + 1);
         let w = env.world();
         // Vertices per hull piece; `capsule` for a capsule piece.
-        let hulls: Vec<String> = w.bodies[env.object_body()]
+        let pieces: Vec<String> = w.bodies[env.object_body()]
             .colliders()
             .iter()
             .map(|&c| {
@@ -67,7 +67,7 @@ fn main() {
         println!(
             "{index:>2} {:<12} {us:>6.1} us/step  object pairs {pairs:>4.1} points {points:>5.1}  resets {resets:>3} ({reset_us:.1} us each)  pieces [{}]  obs {fingerprint:016x}",
             env.object().name,
-            hulls.join(", ")
+            pieces.join(", ")
         );
     }
     println!("mean {:.1} us/step", total.0 / total.1.max(1) as f64);

@@ -330,6 +330,8 @@ pub fn assign_blocks(items: &[usize], num_envs: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rapier3d::parry::query::PointQuery;
+    use rapier3d::parry::shape::SupportMap;
 
     #[test]
     fn blocks_are_balanced_and_contiguous() {
@@ -343,13 +345,6 @@ mod tests {
         assert!(a.windows(2).all(|w| w[0] <= w[1]));
         assert!(assign_blocks(&[], 5).is_empty());
     }
-}
-
-#[cfg(test)]
-mod capsule_tests {
-    use super::*;
-    use rapier3d::parry::query::PointQuery;
-    use rapier3d::parry::shape::SupportMap;
 
     /// The embedded banana and pen collide as the capsules their hulls sample: every hull vertex lies on or just
     /// inside the capsule (sphere samples leaning along a tilted axis sit up to a sampling gap inside; 0.2 % slack

@@ -127,7 +127,11 @@ pub fn embedded_pieces(spec: &ObjectSpec) -> Vec<Vec<Vector>> {
 /// scale would turn a capsule into something else); `None` for every other piece.
 pub fn embedded_object(spec: &ObjectSpec) -> (Vec<Vec<Vector>>, Vec<Option<Capsule>>) {
     let e = spec.extents_mm;
-    let mut pieces = match spec.name {
+    let axes = capsule_axes(spec.name);
+    let built_from_capsules = axes
+        .as_ref()
+        .map(|axes| axes.iter().map(|&(a, b, r)| capsule(a, b, r)).collect());
+    let mut pieces = built_from_capsules.unwrap_or_else(|| match spec.name {
         "apple" | "peach" | "orange" => vec![ellipsoid(Vector::ZERO, Vector::from_array(e) * 0.5)],
         "lemon" => hull_of(vec![
             ellipsoid(Vector::ZERO, v(26.0, 29.5, 27.0)),
@@ -142,11 +146,6 @@ pub fn embedded_object(spec: &ObjectSpec) -> (Vec<Vec<Vector>>, Vec<Option<Capsu
             sphere(v(0.0, -17.0, 0.0), 33.0),
             sphere(v(0.0, 28.0, 0.0), 22.0),
         ]),
-        "banana" | "pen" => capsule_axes(spec.name)
-            .unwrap_or_default()
-            .into_iter()
-            .map(|(a, b, r)| capsule(a, b, r))
-            .collect(),
         "mug" => cup(94.0, 82.0, 24.0),
         "cup" => cup(82.0, 68.0, 25.0),
         "bowl" => dish(40.0, 81.0, 56.0, 5.0, 16),
@@ -157,11 +156,11 @@ pub fn embedded_object(spec: &ObjectSpec) -> (Vec<Vec<Vector>>, Vec<Option<Capsu
         "washer" => washer(),
         // poker (card box), pie (snack box), sugar (stick pack box), remote: boxes.
         _ => boxed(e),
-    };
+    });
     let (centre, scale) = fit_to_extents(&mut pieces, Vector::from_array(e) * 1e-3);
     let uniform = scale.max_element() - scale.min_element() <= 1e-3 * scale.max_element();
-    let capsules = match capsule_axes(spec.name) {
-        Some(axes) if uniform && axes.len() == pieces.len() => {
+    let capsules = match axes {
+        Some(axes) if uniform => {
             let k = (scale.x + scale.y + scale.z) / 3.0;
             axes.into_iter()
                 .map(|(a, b, r)| {

@@ -55,19 +55,18 @@ pub fn bounds(pieces: &[Vec<Vector>]) -> (Vector, Vector) {
     (lo, hi)
 }
 
-/// Translates all pieces so that their bounding-box centre is the origin.
-pub fn recentre(pieces: &mut [Vec<Vector>]) {
+/// Translates all pieces so that their bounding-box centre is the origin; returns that centre.
+pub fn recentre(pieces: &mut [Vec<Vector>]) -> Vector {
     let (lo, hi) = bounds(pieces);
     let c = (lo + hi) * 0.5;
     pieces.iter_mut().flatten().for_each(|p| *p -= c);
+    c
 }
 
 /// Scales the pieces per axis so that their bounding box has exactly `extents` (metres), centred at the origin.
 /// Returns the map applied, `p ↦ (p − centre) · scale`, as `(centre, scale)`.
 pub fn fit_to_extents(pieces: &mut [Vec<Vector>], extents: Vector) -> (Vector, Vector) {
-    let (lo, hi) = bounds(pieces);
-    let centre = (lo + hi) * 0.5;
-    pieces.iter_mut().flatten().for_each(|p| *p -= centre);
+    let centre = recentre(pieces);
     let (lo, hi) = bounds(pieces);
     let s = extents / (hi - lo).max(Vector::splat(1e-9));
     pieces.iter_mut().flatten().for_each(|p| *p *= s);
