@@ -40,10 +40,11 @@ pub struct VecStep {
     pub episodes: Vec<EpisodeRecord>,
 }
 
-/// One environment's work item of a step: its slot and outcome, its action row and its observation row.
+/// One environment's work item of a step: its slot and outcome, its action row, its final-observation row and its
+/// observation row.
 type StepItem<'a> = (
     (&'a mut Slot, &'a mut StepOutcome),
-    (&'a [f32], &'a mut [f32]),
+    (&'a [f32], (&'a mut [f32], &'a mut [f32])),
 );
 
 struct Slot {
@@ -145,11 +146,18 @@ impl VecEnv {
         }
         let last = &mut self.last;
         last.final_obs.resize(n * d, 0.0);
-        let work = |((slot, out), (act, fin)): StepItem<'_>| {
+        // Each env resets right after its own step, inside the (parallel) work item: envs are independent, so this
+        // is the same as resetting them one after the other afterwards, without a serial tail.
+        let work = |((slot, out), (act, (fin, obs))): StepItem<'_>| {
             *out = slot.env.step(act, fin);
+            obs.copy_from_slice(fin);
+            if out.terminated || out.truncated {
+                slot.env.reset(None, obs);
+            }
         };
         let pairs = self.slots.iter_mut().zip(self.outcomes.iter_mut());
-        let data = actions.chunks(a).zip(last.final_obs.chunks_mut(d));
+        let rows = last.final_obs.chunks_mut(d).zip(self.obs.chunks_mut(d));
+        let data = actions.chunks(a).zip(rows);
         if self.parallel && n > 1 {
             let pairs: Vec<_> = pairs.zip(data).collect();
             pairs.into_par_iter().for_each(work);
@@ -160,7 +168,6 @@ impl VecEnv {
         last.terminated.clear();
         last.truncated.clear();
         last.episodes.clear();
-        self.obs.copy_from_slice(&last.final_obs);
         for (i, (slot, out)) in self.slots.iter_mut().zip(&self.outcomes).enumerate() {
             slot.ret += f64::from(out.reward);
             slot.len += 1;
@@ -177,9 +184,90 @@ impl VecEnv {
                 });
                 slot.ret = 0.0;
                 slot.len = 0;
-                slot.env.reset(None, &mut self.obs[i * d..(i + 1) * d]);
             }
         }
         Ok(&self.last)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Observes `[episode, step]`; env `k` terminates its episodes after `k + 2` steps.
+    struct Counter {
+        spec: EnvSpec,
+        length: usize,
+        episode: usize,
+        step: usize,
+    }
+
+    impl Env for Counter {
+        fn spec(&self) -> &EnvSpec {
+            &self.spec
+        }
+        fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+            if seed.is_some() {
+                self.episode = 0;
+            } else {
+                self.episode += 1;
+            }
+            self.step = 0;
+            obs.copy_from_slice(&[self.episode as f32, 0.0]);
+        }
+        fn step(&mut self, _action: &[f32], obs: &mut [f32]) -> StepOutcome {
+            self.step += 1;
+            obs.copy_from_slice(&[self.episode as f32, self.step as f32]);
+            StepOutcome {
+                reward: 1.0,
+                terminated: self.step == self.length,
+                ..StepOutcome::default()
+            }
+        }
+    }
+
+    fn counters(parallel: bool) -> VecEnv {
+        let envs = (0..3)
+            .map(|k| {
+                Box::new(Counter {
+                    spec: EnvSpec::symmetric("counter", 2, 100.0, 1, 1.0, 10),
+                    length: k + 2,
+                    episode: 0,
+                    step: 0,
+                }) as Box<dyn Env>
+            })
+            .collect();
+        VecEnv::new(envs, parallel).expect("three counters")
+    }
+
+    #[test]
+    fn finished_envs_reset_and_keep_their_final_observation() {
+        for parallel in [false, true] {
+            let mut v = counters(parallel);
+            v.reset(0);
+            v.step(&[0.0; 3]).expect("step 1");
+            let s = v.step(&[0.0; 3]).expect("step 2");
+            // Env 0 (length 2) ended: its final observation is the last step's, its next one the new episode's.
+            assert_eq!(s.terminated, [true, false, false], "parallel {parallel}");
+            assert_eq!(
+                s.final_obs,
+                [0.0, 2.0, 0.0, 2.0, 0.0, 2.0],
+                "parallel {parallel}"
+            );
+            assert_eq!(s.episodes.len(), 1);
+            assert_eq!((s.episodes[0].env_index, s.episodes[0].length), (0, 2));
+            assert_eq!(
+                v.obs(),
+                [1.0, 0.0, 0.0, 2.0, 0.0, 2.0],
+                "parallel {parallel}"
+            );
+            let s = v.step(&[0.0; 3]).expect("step 3");
+            assert_eq!(s.terminated, [false, true, false], "parallel {parallel}");
+            assert_eq!(
+                v.obs(),
+                [1.0, 1.0, 1.0, 0.0, 0.0, 3.0],
+                "parallel {parallel}"
+            );
+        }
     }
 }
