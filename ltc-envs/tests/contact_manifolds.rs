@@ -1,7 +1,8 @@
 //! The contact manifolds a capsule (finger, forearm) gets against a box or a convex hull (palm, object pieces): the
-//! clipped contacts (segment ends over the face, crossings of face edges) and the closest point, none twice. parry 0.31.1 pushed each crossing of the capsule's segment with a face
-//! edge twice and, for convex hulls, the closest point again after the clipped points it already was
-//! (`vendor/parry3d/PATCHES.md`); the duplicates doubled the solver's contact rows.
+//! clipped contacts (segment ends over the face, crossings of face edges) and the closest point, none twice. parry
+//! 0.31.1 pushed each crossing of the capsule's segment with a face edge twice and, for convex hulls, the closest
+//! point again after the clipped points it already was (`vendor/parry3d/PATCHES.md`); the duplicates doubled the
+//! solver's contact rows.
 
 use rapier3d::math::{Pose, Vector};
 use rapier3d::parry::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
