@@ -250,6 +250,30 @@ fn config_parses_validates_and_overrides() {
         bad.validate().expect_err("rejected").key,
         "env.catch.reward.k"
     );
+    // The broad phase needs a positive margin (a zero one would miss new pairs), the prediction distance a finite one.
+    let mut bad = CatchConfig::default();
+    bad.physics.broad_phase_margin = 0.0;
+    assert_eq!(
+        bad.validate().expect_err("rejected").key,
+        "env.catch.physics.broad_phase_margin"
+    );
+    let mut bad = CatchConfig::default();
+    bad.physics.prediction_distance = f32::INFINITY;
+    assert_eq!(
+        bad.validate().expect_err("rejected").key,
+        "env.catch.physics.prediction_distance"
+    );
+    let c: CatchConfig = toml::from_str(
+        "[physics]
+prediction_distance = 0.002
+broad_phase_margin = 0.01",
+    )
+    .expect("parse");
+    c.validate().expect("valid");
+    let mut world = rapier3d::pipeline::PhysicsWorld::new();
+    c.physics.solver().apply(&mut world);
+    assert_eq!(world.integration_parameters.prediction_distance(), 0.002);
+    assert_eq!(world.broad_phase.change_detection_margin, Some(0.01));
     let env: EnvConfig =
         toml::from_str("id = \"overarm\"\n[catch]\nepisode_length = 80").expect("env table");
     env.validate().expect("valid env");

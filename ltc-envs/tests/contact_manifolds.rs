@@ -2,7 +2,7 @@
 //! clipped contacts (segment ends over the face, crossings of face edges) and the closest point, none twice. parry
 //! 0.31.1 pushed each crossing of the capsule's segment with a face edge twice and, for convex hulls, the closest
 //! point again after the clipped points it already was (`vendor/parry3d/PATCHES.md`); the duplicates doubled the
-//! solver's contact rows.
+//! solver's contact rows. A disc resting on its 24-gon cap was held by four contacts on one side of it.
 
 use rapier3d::math::{Pose, Vector};
 use rapier3d::parry::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
@@ -99,5 +99,43 @@ fn a_tilted_capsule_gets_its_deepest_point_once() {
     for (name, shape) in boxes() {
         let points = contacts(shape.as_ref(), &capsule);
         assert_distinct(name, "tilted", &points);
+    }
+}
+
+/// A 24-sided prism (the hull of a disc: a cup's or a bowl's base) resting on a box on its cap gets its contacts
+/// spread around the cap, so the box holds it up under its centre. A contact feature holds four vertices; parry
+/// 0.31.1 took the cap's first four, a 45° arc on one side (`vendor/parry3d/PATCHES.md`, change 3).
+#[test]
+fn a_disc_resting_on_its_cap_is_held_around_its_rim() {
+    let (r, h) = (0.04, 0.005);
+    let rim: Vec<Vector> = (0..24)
+        .flat_map(|j| {
+            let a = std::f32::consts::TAU * j as f32 / 24.0;
+            [-h, h].map(|z| Vector::new(r * a.cos(), r * a.sin(), z))
+        })
+        .collect();
+    let disc = ConvexPolyhedron::from_convex_hull(&rim).expect("a prism hull");
+    // The box's top face 0.5 mm into the disc's bottom cap.
+    let slab = Cuboid::new(Vector::new(0.1, 0.1, 0.01));
+    let mut manifolds: Vec<ContactManifold<(), ()>> = Vec::new();
+    let slab_pose = Pose::from_translation(Vector::new(0.0, 0.0, -h - 0.01 + 0.0005));
+    DefaultQueryDispatcher
+        .contact_manifolds(&slab_pose, &disc, &slab, 0.002, &mut manifolds, &mut None)
+        .expect("a supported pair");
+    let points: Vec<Vector> = manifolds
+        .iter()
+        .flat_map(|m| m.points.iter().map(|p| p.local_p1))
+        .collect();
+    assert!(points.len() >= 3, "contacts {points:?}");
+    let centroid = points.iter().copied().sum::<Vector>() / points.len() as f32;
+    assert!(
+        centroid.truncate().length() < 0.1 * r,
+        "contacts off-centre (centroid {centroid:?}): {points:?}"
+    );
+    for p in &points {
+        assert!(
+            (p.z + h).abs() < 1e-4,
+            "a contact off the bottom cap: {p:?}"
+        );
     }
 }

@@ -37,6 +37,19 @@ pub struct PhysicsConfig {
     /// does directly (MuJoCo's default Euler integrator is explicit in them too); joint springs and damping stay
     /// implicit. ~1.1× faster, accuracy in `hand/README.md`.
     pub implicit_coriolis: bool,
+    /// rapier's speculative-contact distance in metres: shapes closer than this get contact points and solver rows
+    /// before they touch. Default 0.005 (5 mm). rapier's own default, 2 cm (`normalized_prediction_distance` 0.02
+    /// for a `length_unit` of 1 m), is sized for metre-scale bodies: with it every finger within 2 cm of the object
+    /// was in contact with it, 54–65 % of the object's solver contacts were 5 mm apart or more (random actions,
+    /// Underarm), the cup got 63 solver contacts per step, and a step ran 1.23× the instructions. 5 mm passes the
+    /// same contact tests (`tests/objects_physics.rs`, `tests/catch_*.rs`); `hand/README.md`, session 8.
+    pub prediction_distance: f32,
+    /// The broad phase's change-detection margin in metres: a collider's tree leaf (and its candidate pairs) is
+    /// updated when it moves further than this, and pairs exist while the boxes grown by it overlap. Default 0.001
+    /// (1 mm). rapier's, 4 cm (`4e-2 × length_unit`), kept pairs of fingers and object pieces up to 8 cm apart in the
+    /// narrow phase (the cup: ~220 pairs per step for ~12 touching ones); at 1 mm a step runs 8 % fewer
+    /// instructions with the same contacts, resets and returns (`hand/README.md`, session 8). Must be positive.
+    pub broad_phase_margin: f32,
 }
 
 impl PhysicsConfig {
@@ -50,6 +63,8 @@ impl PhysicsConfig {
             num_internal_pgs_iterations: self.num_internal_pgs_iterations,
             multibody_dynamics_per_substep: self.multibody_dynamics_per_substep,
             implicit_coriolis: self.implicit_coriolis,
+            prediction_distance: self.prediction_distance,
+            broad_phase_margin: self.broad_phase_margin,
             ..SolverConfig::default()
         }
     }
@@ -64,6 +79,8 @@ impl Default for PhysicsConfig {
             object_ccd: true,
             multibody_dynamics_per_substep: false,
             implicit_coriolis: false,
+            prediction_distance: 0.005,
+            broad_phase_margin: 0.001,
         }
     }
 }
@@ -264,6 +281,18 @@ impl CatchConfig {
             self.physics.num_internal_pgs_iterations,
             1,
             64,
+        )?;
+        check_finite(
+            "env.catch.physics.prediction_distance",
+            self.physics.prediction_distance,
+            0.0,
+            1.0,
+        )?;
+        check_finite(
+            "env.catch.physics.broad_phase_margin",
+            self.physics.broad_phase_margin,
+            1e-6,
+            1.0,
         )?;
         let r = &self.reward;
         check_opt("env.catch.reward.k", r.k, 0.0, 100.0)?;

@@ -133,9 +133,7 @@ impl CatchEnv {
         let params = cfg.resolved();
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
-        cfg.physics
-            .solver()
-            .apply(&mut world.integration_parameters);
+        cfg.physics.solver().apply(&mut world);
         let ground = RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05));
         world.insert(
             ground,

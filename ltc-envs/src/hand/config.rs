@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use rapier3d::dynamics::IntegrationParameters;
+use rapier3d::pipeline::PhysicsWorld;
 use serde::{Deserialize, Serialize};
 
 /// How the forearm (the multibody root) is attached to the world.
@@ -101,6 +101,13 @@ pub struct SolverConfig {
     /// `false` makes them explicit forces solved with the plain mass matrix (MuJoCo's Euler integrator; joint
     /// springs and damping stay implicit). Default true.
     pub implicit_coriolis: bool,
+    /// rapier's speculative-contact distance in metres: shapes closer than this get contact points (and solver
+    /// rows) before they touch. Default 0.02, rapier's (`normalized_prediction_distance` 0.02 × `length_unit` 1 m).
+    pub prediction_distance: f32,
+    /// The broad phase's change-detection margin in metres (how far a collider may move before its tree leaf and
+    /// its candidate pairs are updated; pairs exist while the boxes grown by it overlap). Default 0.04, rapier's
+    /// (`4e-2 × length_unit`). Must be positive.
+    pub broad_phase_margin: f32,
 }
 
 impl Default for SolverConfig {
@@ -113,6 +120,8 @@ impl Default for SolverConfig {
             num_internal_stabilization_iterations: 1,
             multibody_dynamics_per_substep: true,
             implicit_coriolis: true,
+            prediction_distance: 0.02,
+            broad_phase_margin: 0.04,
         }
     }
 }
@@ -123,13 +132,16 @@ impl SolverConfig {
         self.control_dt / self.substeps.max(1) as f32
     }
 
-    /// Writes these settings into rapier's integration parameters.
-    pub fn apply(&self, params: &mut IntegrationParameters) {
+    /// Writes these settings into `world`'s integration parameters and broad phase.
+    pub fn apply(&self, world: &mut PhysicsWorld) {
+        let params = &mut world.integration_parameters;
         params.dt = self.physics_dt();
         params.num_solver_iterations = self.num_solver_iterations.max(1);
         params.num_internal_pgs_iterations = self.num_internal_pgs_iterations.max(1);
         params.num_internal_stabilization_iterations = self.num_internal_stabilization_iterations;
         params.multibody_dynamics_per_substep = self.multibody_dynamics_per_substep;
         params.multibody_implicit_coriolis = self.implicit_coriolis;
+        params.normalized_prediction_distance = self.prediction_distance / params.length_unit;
+        world.broad_phase.change_detection_margin = Some(self.broad_phase_margin);
     }
 }

@@ -67,8 +67,7 @@ pub struct FingertipState {
 /// `PhysicsWorld::step` `SolverConfig::substeps` times (calling [`Hand::pre_step`] before each step when there is
 /// more than one), then read `joint_positions` / `joint_velocities` / `joint_efforts` / `fingertip_states` /
 /// `fingertip_wrenches` (with the physics step length) / `base_pose`. Use [`hand_groups`](super::hand_groups) for the
-/// collision groups of hand *i* and apply [`SolverConfig::apply`](super::SolverConfig::apply) to the world's
-/// integration parameters.
+/// collision groups of hand *i* and apply [`SolverConfig::apply`](super::SolverConfig::apply) to the world.
 #[derive(Clone, Debug)]
 pub struct Hand {
     pub(super) root: RigidBodyHandle,

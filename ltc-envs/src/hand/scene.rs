@@ -46,7 +46,7 @@ impl HandScene {
     pub fn new(model: &HandModel, cfg: &HandConfig, kind: SceneKind) -> HandResult<Self> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
-        cfg.solver.apply(&mut world.integration_parameters);
+        cfg.solver.apply(&mut world);
         let bases = match kind {
             SceneKind::OneHand => vec![Pose::from_translation(Vector::new(0.0, 0.0, 0.5))],
             _ => vec![
