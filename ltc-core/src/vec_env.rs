@@ -4,7 +4,8 @@
 //! a new episode where one ended), while [`VecStep::final_obs`] holds the true next observation of every
 //! environment, so values bootstrap correctly on truncation.
 
-use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
+use std::time::Instant;
 
 use crate::env::{Env, EnvSpec, StepOutcome};
 use crate::error::{CoreError, CoreResult};
@@ -51,6 +52,8 @@ struct Slot {
     env: Box<dyn Env>,
     ret: f64,
     len: usize,
+    /// Nanoseconds its last parallel work item took (the longest go first in the next step).
+    cost_ns: u64,
 }
 
 /// A vector of environments with identical specs.
@@ -86,6 +89,7 @@ impl VecEnv {
                 env,
                 ret: 0.0,
                 len: 0,
+                cost_ns: 0,
             })
             .collect();
         Ok(Self {
@@ -149,18 +153,35 @@ impl VecEnv {
         // Each env resets right after its own step, inside the (parallel) work item: envs are independent, so this
         // is the same as resetting them one after the other afterwards, without a serial tail.
         let work = |((slot, out), (act, (fin, obs))): StepItem<'_>| {
+            let start = Instant::now();
             *out = slot.env.step(act, fin);
             obs.copy_from_slice(fin);
             if out.terminated || out.truncated {
                 slot.env.reset(None, obs);
             }
+            slot.cost_ns = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
         };
         let pairs = self.slots.iter_mut().zip(self.outcomes.iter_mut());
         let rows = last.final_obs.chunks_mut(d).zip(self.obs.chunks_mut(d));
         let data = actions.chunks(a).zip(rows);
         if self.parallel && n > 1 {
-            let pairs: Vec<_> = pairs.zip(data).collect();
-            pairs.into_par_iter().for_each(work);
+            // Longest first, each worker taking the next item when it is free: the envs' step times differ
+            // (objects, contacts, resets), and handing out the dearest ones first leaves the cheap ones to fill
+            // the end of the step instead of a thread waiting for another's last expensive env. The order only
+            // decides which thread runs an env, never its result.
+            let mut items: Vec<StepItem<'_>> = pairs.zip(data).collect();
+            items.sort_by_key(|item| std::cmp::Reverse(item.0.0.cost_ns));
+            let queue = Mutex::new(items.into_iter());
+            let next = || queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+            rayon::scope(|s| {
+                for _ in 0..rayon::current_num_threads().min(n) {
+                    s.spawn(|_| {
+                        while let Some(item) = next() {
+                            work(item);
+                        }
+                    });
+                }
+            });
         } else {
             pairs.zip(data).for_each(work);
         }
