@@ -52,7 +52,7 @@ struct Slot {
     env: Box<dyn Env>,
     ret: f64,
     len: usize,
-    /// Nanoseconds its last parallel work item took (the longest go first in the next step).
+    /// Nanoseconds its last step (and reset, if it finished) took; a parallel step hands out the longest first.
     cost_ns: u64,
 }
 

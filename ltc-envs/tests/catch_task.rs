@@ -263,12 +263,9 @@ fn config_parses_validates_and_overrides() {
         bad.validate().expect_err("rejected").key,
         "env.catch.physics.prediction_distance"
     );
-    let c: CatchConfig = toml::from_str(
-        "[physics]
-prediction_distance = 0.002
-broad_phase_margin = 0.01",
-    )
-    .expect("parse");
+    let c: CatchConfig =
+        toml::from_str("[physics]\nprediction_distance = 0.002\nbroad_phase_margin = 0.01")
+            .expect("parse");
     c.validate().expect("valid");
     let mut world = rapier3d::pipeline::PhysicsWorld::new();
     c.physics.solver().apply(&mut world);
