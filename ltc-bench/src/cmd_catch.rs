@@ -221,12 +221,17 @@ pub struct BenchEnvArgs {
     /// Seed of the envs and of the random actions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// The MuJoCo peer (its two-hand scene, run after the tasks; ratios are per core against its `flight` and `rest` cases).
+    /// The MuJoCo peer (its two-hand scene, run after the tasks of each round; ratios are per core against its `flight`
+    /// and `rest` cases).
     #[command(flatten)]
     pub peer: MujocoPeer,
     /// Runs per case of the MuJoCo peer (it reports the median).
     #[arg(long, default_value_t = 1)]
     pub peer_runs: usize,
+    /// Rounds of (every task, then the peer): each round's ratios pair measurements taken minutes apart at most, and
+    /// with more than one round a `ratio_summary` line per task, clock and case gives the median over the rounds.
+    #[arg(long, default_value_t = 1)]
+    pub rounds: usize,
 }
 
 /// Steps `args.envs` envs of `task` (built from `base` with its id set to the task) with uniform random actions and
@@ -278,7 +283,8 @@ fn bench_task(
 }
 
 /// Steps `envs` envs with uniform random actions for `seconds` (per task) and prints one JSON line per task with
-/// `env_steps_per_s`; with `--mujoco`, then the peer's lines and the per-core ratios.
+/// `env_steps_per_s`; with `--mujoco`, then the peer's lines and the per-core ratios. With `--rounds R > 1` it does
+/// that R times (lines tagged with `round`) and ends with the per-task `ratio_summary` lines (median over rounds).
 pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
     let tasks = if args.task == "all" {
         Task::ALL.to_vec()
@@ -304,49 +310,127 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
     base.catch
         .validate()
         .context("--substeps / --solver-iters")?;
+    if args.rounds == 0 {
+        bail!("--rounds must be positive");
+    }
     let mut out = std::io::stdout().lock();
-    let mut ours = Vec::new();
-    for task in tasks {
-        let line = bench_task(args, &base, task, &pool)?;
-        writeln!(out, "{line}")?;
-        ours.push(line);
-    }
-    if !args.peer.mujoco {
-        return Ok(());
-    }
-    for clock in [Clock::Wall, Clock::ThreadCpu] {
-        let lines = args.peer.run(clock, args.seconds, args.peer_runs)?;
-        for v in &lines {
-            writeln!(out, "{v}")?;
-        }
-        let key = match clock {
-            Clock::Wall => "env_steps_per_s",
-            Clock::ThreadCpu => "env_steps_per_cpu_s",
+    let mut per_round = RatioRounds::new();
+    for round in 0..args.rounds {
+        let tag = |mut v: serde_json::Value| {
+            if args.rounds > 1 {
+                v["round"] = json!(round);
+            }
+            v
         };
-        for case in ["flight", "rest"] {
-            let Some(peer) = random_rate(&lines, case) else {
-                continue;
-            };
-            for o in &ours {
-                let Some(mine) = o[key].as_f64() else {
-                    continue;
-                };
-                // Wall rates are divided by the thread count to give a per-core figure; CPU-time rates already are.
-                let per_core = if clock == Clock::Wall {
-                    mine / args.threads as f64
-                } else {
-                    mine
-                };
-                let ratio = json!({
-                    "ratio": format!("ltc env per core / mujoco two-hand scene ({case}, random)"),
-                    "clock": clock.name(), "case": case, "task": o["task"], "envs": args.envs,
-                    "threads": args.threads, "ltc_per_core": per_core, "mujoco": peer,
-                    "value": per_core / peer });
-                writeln!(out, "{ratio}")?;
+        let mut ours = Vec::new();
+        for &task in &tasks {
+            let line = tag(bench_task(args, &base, task, &pool)?);
+            writeln!(out, "{line}")?;
+            ours.push(line);
+        }
+        if !args.peer.mujoco {
+            continue;
+        }
+        for clock in [Clock::Wall, Clock::ThreadCpu] {
+            let lines = args.peer.run(clock, args.seconds, args.peer_runs)?;
+            for v in &lines {
+                writeln!(out, "{}", tag(v.clone()))?;
+            }
+            for ratio in ratios(args, clock, &lines, &ours) {
+                per_round.add(&ratio);
+                writeln!(out, "{}", tag(ratio))?;
             }
         }
     }
+    if args.rounds > 1 {
+        for line in per_round.summary() {
+            writeln!(out, "{line}")?;
+        }
+    }
     Ok(())
+}
+
+/// The per-core ratios of our task lines `ours` to the peer's random-control rates in `lines` (one clock), for its
+/// `flight` and `rest` cases.
+fn ratios(
+    args: &BenchEnvArgs,
+    clock: Clock,
+    lines: &[serde_json::Value],
+    ours: &[serde_json::Value],
+) -> Vec<serde_json::Value> {
+    let key = match clock {
+        Clock::Wall => "env_steps_per_s",
+        Clock::ThreadCpu => "env_steps_per_cpu_s",
+    };
+    let mut res = Vec::new();
+    for case in ["flight", "rest"] {
+        let Some(peer) = random_rate(lines, case) else {
+            continue;
+        };
+        for o in ours {
+            let Some(mine) = o[key].as_f64() else {
+                continue;
+            };
+            // Wall rates are divided by the thread count to give a per-core figure; CPU-time rates already are.
+            let per_core = if clock == Clock::Wall {
+                mine / args.threads as f64
+            } else {
+                mine
+            };
+            res.push(json!({
+                "ratio": format!("ltc env per core / mujoco two-hand scene ({case}, random)"),
+                "clock": clock.name(), "case": case, "task": o["task"], "envs": args.envs,
+                "threads": args.threads, "ltc_per_core": per_core, "mujoco": peer,
+                "value": per_core / peer }));
+        }
+    }
+    res
+}
+
+/// Ratio values per (clock, case, task) over the rounds of one `bench env` invocation.
+struct RatioRounds(std::collections::BTreeMap<(String, String, String), Vec<f64>>);
+
+impl RatioRounds {
+    fn new() -> Self {
+        Self(std::collections::BTreeMap::new())
+    }
+
+    /// Records a ratio line of [`ratios`].
+    fn add(&mut self, ratio: &serde_json::Value) {
+        let field = |k: &str| ratio[k].as_str().unwrap_or_default().to_string();
+        if let Some(v) = ratio["value"].as_f64() {
+            self.0
+                .entry((field("clock"), field("case"), field("task")))
+                .or_default()
+                .push(v);
+        }
+    }
+
+    /// One `ratio_summary` line per (clock, case, task): median, minimum and maximum over the rounds.
+    fn summary(&self) -> Vec<serde_json::Value> {
+        self.0
+            .iter()
+            .map(|((clock, case, task), v)| {
+                let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                json!({
+                    "ratio_summary": format!("median over rounds of ltc env per core / mujoco ({case}, random)"),
+                    "clock": clock, "case": case, "task": task, "rounds": v.len(),
+                    "median": median(v), "min": min, "max": max })
+            })
+            .collect()
+    }
+}
+
+/// The median of `v` (the mean of the middle two for an even count); NaN for an empty slice.
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => (s[n / 2 - 1] + s[n / 2]) / 2.0,
+    }
 }
 
 /// A point for formatting.
@@ -354,4 +438,36 @@ struct V3 {
     x: f32,
     y: f32,
     z: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{RatioRounds, median};
+    use serde_json::json;
+
+    #[test]
+    fn median_of_odd_even_and_empty() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn ratio_rounds_summarise_per_clock_case_and_task() {
+        let mut r = RatioRounds::new();
+        for v in [1.2, 0.8, 1.0] {
+            r.add(&json!({"clock": "wall", "case": "flight", "task": "underarm", "value": v}));
+        }
+        r.add(&json!({"clock": "wall", "case": "rest", "task": "underarm", "value": 2.0}));
+        let s = r.summary();
+        assert_eq!(s.len(), 2);
+        let flight = s
+            .iter()
+            .find(|l| l["case"] == "flight")
+            .expect("a flight summary");
+        assert_eq!(flight["rounds"], 3);
+        assert_eq!(flight["median"], 1.0);
+        assert_eq!(flight["min"], 0.8);
+        assert_eq!(flight["max"], 1.2);
+    }
 }
