@@ -39,3 +39,22 @@ pub enum HandError {
 
 /// Result alias of the hand module.
 pub type HandResult<T> = Result<T, HandError>;
+
+/// `Option` → [`HandResult`] for the handles a hand keeps into the physics sets: `None` means the set no longer
+/// holds them ([`HandError::Stale`]). Unlike `ok_or(HandError::Stale(..))` the error is only built on failure: the
+/// per-joint lookups run ~200 times a control step, and each `ok_or` also called the unused error's drop glue
+/// (1.2 % of a catch-env step).
+pub(crate) trait OrStale<T> {
+    /// `Some(v)` → `Ok(v)`, `None` → `Err(HandError::Stale(what))`.
+    fn or_stale(self, what: &'static str) -> HandResult<T>;
+}
+
+impl<T> OrStale<T> for Option<T> {
+    #[inline]
+    fn or_stale(self, what: &'static str) -> HandResult<T> {
+        match self {
+            Some(v) => Ok(v),
+            None => Err(HandError::Stale(what)),
+        }
+    }
+}

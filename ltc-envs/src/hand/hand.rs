@@ -20,7 +20,7 @@ use rapier3d::pipeline::PhysicsWorld;
 use rapier3d_mjcf::MjcfMultibodyOptions;
 
 use super::config::{BaseMode, HandConfig, ServoModel};
-use super::error::{HandError, HandResult};
+use super::error::{HandError, HandResult, OrStale};
 use super::model::{ActuatorSpec, HandModel, NUM_ACTUATORS, NUM_FINGERTIPS, NUM_JOINTS};
 use super::sensing::{Wrench, contact_wrench};
 
@@ -215,20 +215,20 @@ impl Hand {
         let (mass, inertia) = self.composite_mass(bodies);
         let (mb, _) = multibody_joints
             .get_mut(self.joints[0])
-            .ok_or(HandError::Stale("multibody"))?;
+            .or_stale("multibody")?;
         // Forward kinematics first: it settles the root's DoF count (fixed or free), which shifts the DoF indices.
         mb.forward_kinematics(bodies, true);
         let dofs: Vec<usize> = self
             .joints
             .iter()
             .map(|&h| {
-                let (mb, l) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
-                Ok(mb.link(l).ok_or(HandError::Stale("link"))?.assembly_id())
+                let (mb, l) = multibody_joints.get(h).or_stale("joint")?;
+                Ok(mb.link(l).or_stale("link")?.assembly_id())
             })
             .collect::<HandResult<_>>()?;
         let (mb, _) = multibody_joints
             .get_mut(self.joints[0])
-            .ok_or(HandError::Stale("multibody"))?;
+            .or_stale("multibody")?;
         let frictions = mb.frictions_mut();
         frictions.fill(0.0);
         for (&dof, &f) in dofs.iter().zip(frictionloss) {
@@ -331,8 +331,8 @@ impl Hand {
             self.targets[k] = t;
             let (mb, link_id) = multibody_joints
                 .get_mut(self.joints[s.joint])
-                .ok_or(HandError::Stale("joint"))?;
-            let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
+                .or_stale("joint")?;
+            let link = mb.link_mut(link_id).or_stale("link")?;
             match self.servo {
                 ServoModel::Motor => {
                     let data = &mut link.joint.data;
@@ -367,8 +367,8 @@ impl Hand {
         for (k, s) in self.actuators.iter().enumerate() {
             let (mb, link_id) = multibody_joints
                 .get_mut(self.joints[s.joint])
-                .ok_or(HandError::Stale("joint"))?;
-            let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
+                .or_stale("joint")?;
+            let link = mb.link_mut(link_id).or_stale("link")?;
             let q = link.joint.coords()[3];
             let reach = if s.kp > 0.0 { s.force_max / s.kp } else { 0.0 };
             link.joint
@@ -402,9 +402,7 @@ impl Hand {
         force: Vector,
         torque: Vector,
     ) -> HandResult<()> {
-        let rb = bodies
-            .get_mut(self.root)
-            .ok_or(HandError::Stale("root body"))?;
+        let rb = bodies.get_mut(self.root).or_stale("root body")?;
         rb.reset_forces(false);
         rb.reset_torques(false);
         if force.is_finite() && torque.is_finite() {
@@ -421,12 +419,8 @@ impl Hand {
     ) -> HandResult<[Real; NUM_JOINTS]> {
         let mut q = [0.0; NUM_JOINTS];
         for (i, &h) in self.joints.iter().enumerate() {
-            let (mb, link_id) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
-            q[i] = mb
-                .link(link_id)
-                .ok_or(HandError::Stale("link"))?
-                .joint()
-                .coords()[3];
+            let (mb, link_id) = multibody_joints.get(h).or_stale("joint")?;
+            q[i] = mb.link(link_id).or_stale("link")?.joint().coords()[3];
         }
         Ok(q)
     }
@@ -438,8 +432,8 @@ impl Hand {
     ) -> HandResult<[Real; NUM_JOINTS]> {
         let mut v = [0.0; NUM_JOINTS];
         for (i, &h) in self.joints.iter().enumerate() {
-            let (mb, link_id) = multibody_joints.get(h).ok_or(HandError::Stale("joint"))?;
-            let link = mb.link(link_id).ok_or(HandError::Stale("link"))?;
+            let (mb, link_id) = multibody_joints.get(h).or_stale("joint")?;
+            let link = mb.link(link_id).or_stale("link")?;
             v[i] = mb.joint_velocity(link)[0];
         }
         Ok(v)
@@ -473,7 +467,7 @@ impl Hand {
             angvel: Vector::ZERO,
         }; NUM_FINGERTIPS];
         for (k, &h) in self.distal.iter().enumerate() {
-            let rb = bodies.get(h).ok_or(HandError::Stale("distal body"))?;
+            let rb = bodies.get(h).or_stale("distal body")?;
             let pos = rb.translation();
             out[k] = FingertipState {
                 pos,
@@ -489,11 +483,7 @@ impl Hand {
     pub fn fingertip_sites(&self, bodies: &RigidBodySet) -> HandResult<[Vector; NUM_FINGERTIPS]> {
         let mut out = [Vector::ZERO; NUM_FINGERTIPS];
         for (k, &h) in self.distal.iter().enumerate() {
-            out[k] = bodies
-                .get(h)
-                .ok_or(HandError::Stale("distal body"))?
-                .position()
-                * self.tip_offset[k];
+            out[k] = bodies.get(h).or_stale("distal body")?.position() * self.tip_offset[k];
         }
         Ok(out)
     }
@@ -511,7 +501,7 @@ impl Hand {
         for (k, o) in out.iter_mut().enumerate() {
             let pose = *bodies
                 .get(self.distal[k])
-                .ok_or(HandError::Stale("distal body"))?
+                .or_stale("distal body")?
                 .position();
             let w = contact_wrench(
                 narrow_phase,
@@ -550,16 +540,12 @@ impl Hand {
 
     /// The base (actor) pose: forearm pose · `M⁻¹` (module doc).
     pub fn base_pose(&self, bodies: &RigidBodySet) -> HandResult<Pose> {
-        Ok(*bodies
-            .get(self.root)
-            .ok_or(HandError::Stale("root body"))?
-            .position()
-            * self.root_in_base.inverse())
+        Ok(*bodies.get(self.root).or_stale("root body")?.position() * self.root_in_base.inverse())
     }
 
     /// Linear and angular velocity of the forearm (world; linear velocity of the base origin).
     pub fn base_velocity(&self, bodies: &RigidBodySet) -> HandResult<(Vector, Vector)> {
-        let rb = bodies.get(self.root).ok_or(HandError::Stale("root body"))?;
+        let rb = bodies.get(self.root).or_stale("root body")?;
         let origin = self.base_pose(bodies)?.translation;
         Ok((rb.velocity_at_point(origin), rb.angvel()))
     }

@@ -3,7 +3,7 @@
 use rapier3d::dynamics::{MultibodyJointSet, RigidBodySet};
 use rapier3d::math::{Pose, Real, Vector};
 
-use super::error::{HandError, HandResult};
+use super::error::{HandError, HandResult, OrStale};
 use super::hand::Hand;
 use super::model::NUM_JOINTS;
 
@@ -49,22 +49,18 @@ impl Hand {
             self.apply_couplings(&mut q, multibody_joints)?;
         }
         for (i, &h) in self.joints.iter().enumerate() {
-            let (mb, link_id) = multibody_joints
-                .get_mut(h)
-                .ok_or(HandError::Stale("joint"))?;
-            let link = mb.link_mut(link_id).ok_or(HandError::Stale("link"))?;
+            let (mb, link_id) = multibody_joints.get_mut(h).or_stale("joint")?;
+            let link = mb.link_mut(link_id).or_stale("link")?;
             let now = link.joint.coords()[3];
             link.joint.apply_displacement(&[q[i] - now]);
         }
-        let root = bodies
-            .get_mut(self.root)
-            .ok_or(HandError::Stale("root body"))?;
+        let root = bodies.get_mut(self.root).or_stale("root body")?;
         root.set_position(base_pose * self.root_in_base, true);
         root.reset_forces(false);
         root.reset_torques(false);
         let (mb, _) = multibody_joints
             .get_mut(self.joints[0])
-            .ok_or(HandError::Stale("multibody"))?;
+            .or_stale("multibody")?;
         mb.generalized_velocity_mut().fill(0.0);
         mb.forward_kinematics(bodies, true);
         mb.update_rigid_bodies(bodies, true);
@@ -83,9 +79,7 @@ impl Hand {
         q: &mut [Real],
         multibody_joints: &MultibodyJointSet,
     ) -> HandResult<()> {
-        let (mb, _) = multibody_joints
-            .get(self.joints[0])
-            .ok_or(HandError::Stale("multibody"))?;
+        let (mb, _) = multibody_joints.get(self.joints[0]).or_stale("multibody")?;
         let link_ids: Vec<usize> = self
             .joints
             .iter()
