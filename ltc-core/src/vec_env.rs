@@ -4,6 +4,7 @@
 //! a new episode where one ended), while [`VecStep::final_obs`] holds the true next observation of every
 //! environment, so values bootstrap correctly on truncation.
 
+use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
@@ -64,6 +65,46 @@ pub struct VecEnv {
     parallel: bool,
     last: VecStep,
     outcomes: Vec<StepOutcome>,
+}
+
+/// Runs `work` on every item on rayon's current pool, each env on the same thread step after step where the load
+/// allows. Env `i` of `n` belongs to thread `i · T / n`; each thread runs its own envs, dearest first, then takes the
+/// cheapest remaining ones of the others. Keeping an env on one thread keeps its world in that core's cache and its
+/// buffers in that thread's allocator heap (an env that moves frees on one thread what it allocated on another);
+/// taking from the others keeps the threads balanced when step costs differ (objects, contacts, resets). Which thread
+/// runs an env never changes its result.
+fn run_with_affinity<T: Send>(items: Vec<T>, cost: impl Fn(&T) -> u64, work: impl Fn(T) + Sync) {
+    let n = items.len();
+    let threads = rayon::current_num_threads().clamp(1, n.max(1));
+    let mut homes: Vec<Vec<T>> = (0..threads).map(|_| Vec::new()).collect();
+    for (i, item) in items.into_iter().enumerate() {
+        homes[i * threads / n].push(item);
+    }
+    let queues: Vec<Mutex<VecDeque<T>>> = homes
+        .into_iter()
+        .map(|mut home| {
+            home.sort_by_key(|item| std::cmp::Reverse(cost(item)));
+            Mutex::new(home.into())
+        })
+        .collect();
+    rayon::broadcast(|ctx| {
+        let me = ctx.index() % threads;
+        loop {
+            let own = take(&queues[me], VecDeque::pop_front);
+            let item = own.or_else(|| {
+                (1..threads).find_map(|k| take(&queues[(me + k) % threads], VecDeque::pop_back))
+            });
+            match item {
+                Some(item) => work(item),
+                None => break,
+            }
+        }
+    });
+}
+
+/// Takes one item out of a queue (a poisoned lock only means another worker panicked; the queue is intact).
+fn take<T>(queue: &Mutex<VecDeque<T>>, pop: fn(&mut VecDeque<T>) -> Option<T>) -> Option<T> {
+    pop(&mut queue.lock().unwrap_or_else(PoisonError::into_inner))
 }
 
 impl VecEnv {
@@ -165,23 +206,7 @@ impl VecEnv {
         let rows = last.final_obs.chunks_mut(d).zip(self.obs.chunks_mut(d));
         let data = actions.chunks(a).zip(rows);
         if self.parallel && n > 1 {
-            // Longest first, each worker taking the next item when it is free: the envs' step times differ
-            // (objects, contacts, resets), and handing out the dearest ones first leaves the cheap ones to fill
-            // the end of the step instead of a thread waiting for another's last expensive env. The order only
-            // decides which thread runs an env, never its result.
-            let mut items: Vec<StepItem<'_>> = pairs.zip(data).collect();
-            items.sort_by_key(|item| std::cmp::Reverse(item.0.0.cost_ns));
-            let queue = Mutex::new(items.into_iter());
-            let next = || queue.lock().unwrap_or_else(PoisonError::into_inner).next();
-            rayon::scope(|s| {
-                for _ in 0..rayon::current_num_threads().min(n) {
-                    s.spawn(|_| {
-                        while let Some(item) = next() {
-                            work(item);
-                        }
-                    });
-                }
-            });
+            run_with_affinity(pairs.zip(data).collect(), |item| item.0.0.cost_ns, work);
         } else {
             pairs.zip(data).for_each(work);
         }
@@ -243,6 +268,35 @@ mod tests {
                 reward: 1.0,
                 terminated: self.step == self.length,
                 ..StepOutcome::default()
+            }
+        }
+    }
+
+    #[test]
+    fn affinity_scheduling_runs_every_item_once_on_any_pool() {
+        for threads in [1, 2, 3, 5] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            for n in [1, 2, 7, 64] {
+                let runs: Vec<std::sync::atomic::AtomicUsize> =
+                    (0..n).map(|_| Default::default()).collect();
+                let items: Vec<usize> = (0..n).collect();
+                pool.install(|| {
+                    run_with_affinity(
+                        items,
+                        |&i| (i * 7919 % 13) as u64,
+                        |i| {
+                            runs[i].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        },
+                    );
+                });
+                let counts: Vec<usize> = runs
+                    .iter()
+                    .map(|r| r.load(std::sync::atomic::Ordering::Relaxed))
+                    .collect();
+                assert_eq!(counts, vec![1; n], "threads {threads}, items {n}");
             }
         }
     }
