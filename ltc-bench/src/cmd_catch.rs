@@ -209,6 +209,12 @@ pub struct BenchEnvArgs {
     /// Stop after this many env steps instead of after `--seconds` (fixed work, for profiles).
     #[arg(long)]
     pub steps: Option<u64>,
+    /// Vector steps taken before the clock starts. The first episodes of a fresh process fault in the memory of
+    /// every world's working buffers and of the first resets' copies (in the kernel, ~5 % of a 3-second 64-env run
+    /// when not excluded); the default of one full episode length (100) means every env has reset at least once, so
+    /// the rate is the steady state a training run sees. The MuJoCo peer allocates its data before its clock too.
+    #[arg(long, default_value_t = 100)]
+    pub warmup_steps: u64,
     /// Physics steps per control step (default: the config's, 1).
     #[arg(long)]
     pub substeps: Option<usize>,
@@ -255,6 +261,18 @@ fn bench_task(
     let build_s = t0.elapsed().as_secs_f64();
     let mut rng = rng_for(args.seed, "bench-actions", 0);
     let mut actions = vec![0.0f32; args.envs * venv.spec().act_dim];
+    let mut random_step = |venv: &mut VecEnv| -> Result<usize> {
+        actions
+            .iter_mut()
+            .for_each(|a| *a = rng.random_range(-1.0..1.0));
+        Ok(venv.step(&actions)?.episodes.len())
+    };
+    pool.install(|| -> Result<()> {
+        for _ in 0..args.warmup_steps {
+            random_step(&mut venv)?;
+        }
+        Ok(())
+    })?;
     let (mut steps, mut episodes) = (0u64, 0usize);
     let t1 = Instant::now();
     let more = |steps: u64| match args.steps {
@@ -264,10 +282,7 @@ fn bench_task(
     let (secs, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
         let cpu0 = process_cpu_seconds();
         while more(steps) {
-            actions
-                .iter_mut()
-                .for_each(|a| *a = rng.random_range(-1.0..1.0));
-            episodes += venv.step(&actions)?.episodes.len();
+            episodes += random_step(&mut venv)?;
             steps += args.envs as u64;
         }
         let cpu = process_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
@@ -277,6 +292,7 @@ fn bench_task(
         "bench": "env", "task": task.id(), "envs": args.envs, "threads": args.threads,
         "substeps": cfg.catch.physics.substeps,
         "solver_iterations": cfg.catch.physics.num_solver_iterations, "seconds": secs, "env_steps": steps, "episodes": episodes,
+        "warmup_steps": args.warmup_steps,
         "env_steps_per_s": steps as f64 / secs, "env_steps_per_cpu_s": cpu.map(|c| steps as f64 / c),
         "build_s": build_s, "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
     }))
