@@ -149,6 +149,43 @@ fn same_seed_gives_identical_trajectories() {
     }
 }
 
+/// Observations of `steps` steps with actions from `rng`, after the observation `first`.
+fn rollout(e: &mut dyn Env, first: Vec<f32>, actions_seed: u64, steps: usize) -> Vec<f32> {
+    let mut obs = first.clone();
+    let mut out = first;
+    let mut rng = rng_for(actions_seed, "actions", 0);
+    for _ in 0..steps {
+        let a: Vec<f32> = (0..ACT_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
+        e.step(&a, &mut obs);
+        out.extend_from_slice(&obs);
+    }
+    out
+}
+
+#[test]
+fn an_automatic_reset_replays_whatever_the_history() {
+    // Env `a` plays 60 steps before its automatic reset, env `b` none; both draw the same episode. Every reset
+    // restores the construction-time snapshot (solver caches, contact-pair and island order), so the two episodes
+    // are the same bit for bit.
+    for task in [Task::Underarm, Task::Abreast, Task::Overarm] {
+        let (mut a, mut b) = (env(task, 0), env(task, 0));
+        let mut obs = vec![0.0; OBS_DIM];
+        a.reset(Some(5), &mut obs);
+        b.reset(Some(5), &mut obs);
+        let history = rollout(&mut a, obs.clone(), 11, 60);
+        assert!(history.iter().all(|x| x.is_finite()), "{}", task.id());
+        let (mut oa, mut ob) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+        a.reset(None, &mut oa);
+        b.reset(None, &mut ob);
+        assert_eq!(
+            rollout(&mut a, oa, 3, 20),
+            rollout(&mut b, ob, 3, 20),
+            "{}",
+            task.id()
+        );
+    }
+}
+
 fn vec_env(parallel: bool) -> VecEnv {
     let cfg = EnvConfig {
         id: "underarm".into(),
