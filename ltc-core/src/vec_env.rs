@@ -53,7 +53,8 @@ struct Slot {
     env: Box<dyn Env>,
     ret: f64,
     len: usize,
-    /// Nanoseconds its last step (and reset, if it finished) took; a parallel step runs each thread's own envs dearest first.
+    /// Nanoseconds its last step (and reset, if it finished) took; a parallel step runs each thread's own envs
+    /// dearest first.
     cost_ns: u64,
 }
 
