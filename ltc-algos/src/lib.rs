@@ -2,6 +2,7 @@
 //! entries, the one runner loop and the registry (`build_agent`).
 
 mod checkpoint;
+pub mod ltc;
 pub mod nn;
 pub mod ppo;
 mod registry;

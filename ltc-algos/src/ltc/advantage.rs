@@ -1,0 +1,186 @@
+//! LTC's advantage terms (paper §5.2) as pure functions, and the estimators that combine them.
+//!
+//! - Lyapunov stability advantage (Eq. 9): `A_L = min(k · V_L(s_t)^α, −L_f V_L(s_t))`, with the Lie derivative
+//!   approximated by the finite difference `L_f V_L(s_t) = (V_L(s_{t+1}) − V_L(s_t)) / Δt` (Eq. 8).
+//! - Intrinsic advantage (Eq. 6): `A_I = min(k_I · (V(s_{t+1}) − V(s_t)), 0)`, with `V(s_{t+1}) = 0` where the
+//!   episode terminated (a terminal state has no value) and the value of the true final observation where it was
+//!   truncated.
+//! - Hybrid advantage (Eq. 10–11): `A_all = β1 · A_GAE + β2 · A_L + β3 · A_I`, `β1 + β2 + β3 = 1`; the value target
+//!   stays the GAE return.
+//!
+//! `V_L^α` is taken of `max(V_L, 0)`: a Lyapunov candidate is non-negative by construction of its risk (the first
+//! term penalises negative values), but a network can still output a negative value, for which a real power with
+//! α = 0.7 is undefined. Our choice: such a state gets `k · 0 = 0` as its upper clip.
+
+use ltc_core::{AdvantageEstimator, Advantages, CoreError, CoreResult, RolloutView, gae};
+
+/// Name of the extra signal holding `V_L(s_t)` in a [`RolloutView`].
+pub const EXTRA_LYAPUNOV: &str = "lyapunov";
+/// Name of the extra signal holding `V_L(s_{t+1})` (of the true next observation) in a [`RolloutView`].
+pub const EXTRA_LYAPUNOV_NEXT: &str = "lyapunov_next";
+
+/// The linear schedule of the Lyapunov coefficient `k` (appendix: "increase k linearly from 0.1 to 1 according to
+/// the training steps"): `k_start` at `progress = 0`, `k_end` at `progress = 1`, clamped outside.
+pub fn lyapunov_k(progress: f64, k_start: f32, k_end: f32) -> f32 {
+    let p = progress.clamp(0.0, 1.0) as f32;
+    k_start + (k_end - k_start) * p
+}
+
+/// Finite-difference Lie derivative (Eq. 8): `(V_L(s_{t+1}) − V_L(s_t)) / Δt`.
+pub fn lie_derivative(v_l: f32, v_l_next: f32, dt: f32) -> f32 {
+    (v_l_next - v_l) / dt
+}
+
+/// Lyapunov stability advantage of one transition (Eq. 9): `min(k · max(V_L, 0)^α, −L_f V_L)`.
+pub fn lyapunov_advantage(v_l: f32, v_l_next: f32, dt: f32, k: f32, alpha: f32) -> f32 {
+    let bound = k * v_l.max(0.0).powf(alpha);
+    bound.min(-lie_derivative(v_l, v_l_next, dt))
+}
+
+/// Intrinsic advantage of one transition (Eq. 6): `min(k_I · (V(s_{t+1}) − V(s_t)), 0)`, `V(s_{t+1}) = 0` when
+/// `terminated`.
+pub fn intrinsic_advantage(value: f32, next_value: f32, terminated: bool, k_i: f32) -> f32 {
+    let next = if terminated { 0.0 } else { next_value };
+    (k_i * (next - value)).min(0.0)
+}
+
+/// Checks LTC's mixing weights: each in `[0, 1]` and `β1 + β2 + β3 = 1` (to 1e-5). The error names the keys
+/// under `prefix` (for example `algo.ltc`) and their values.
+pub fn check_betas(prefix: &str, betas: [f32; 3]) -> Result<(), String> {
+    let [b1, b2, b3] = betas;
+    let listing = format!("{prefix}.beta1 = {b1}, {prefix}.beta2 = {b2}, {prefix}.beta3 = {b3}");
+    if betas.iter().any(|b| !(0.0..=1.0).contains(b)) {
+        return Err(format!("{listing}: each must lie in [0, 1]"));
+    }
+    let sum = b1 + b2 + b3;
+    if (sum - 1.0).abs() > 1e-5 {
+        return Err(format!("{listing}: they must sum to 1 (they sum to {sum})"));
+    }
+    Ok(())
+}
+
+fn extra<'a>(view: &RolloutView<'a>, name: &str) -> CoreResult<&'a [f32]> {
+    let v = view.extra(name).ok_or_else(|| {
+        CoreError::Shape(format!(
+            "the rollout has no `{name}` signal (the Lyapunov advantage needs the agent's Lyapunov critic)"
+        ))
+    })?;
+    if v.len() != view.rewards.len() {
+        return Err(CoreError::Shape(format!(
+            "`{name}` has {} values for {} transitions",
+            v.len(),
+            view.rewards.len()
+        )));
+    }
+    Ok(v)
+}
+
+/// `A_L` of every transition of `view`, from its `lyapunov` and `lyapunov_next` extras.
+pub fn lyapunov_advantages(
+    view: &RolloutView<'_>,
+    dt: f32,
+    k: f32,
+    alpha: f32,
+) -> CoreResult<Vec<f32>> {
+    let v = extra(view, EXTRA_LYAPUNOV)?;
+    let next = extra(view, EXTRA_LYAPUNOV_NEXT)?;
+    Ok(v.iter()
+        .zip(next)
+        .map(|(&a, &b)| lyapunov_advantage(a, b, dt, k, alpha))
+        .collect())
+}
+
+/// `A_I` of every transition of `view`, from its values and next values.
+pub fn intrinsic_advantages(view: &RolloutView<'_>, k_i: f32) -> CoreResult<Vec<f32>> {
+    if view.values.len() != view.rewards.len() || view.next_values.len() != view.rewards.len() {
+        return Err(CoreError::Shape(
+            "values and next values must match the rewards".into(),
+        ));
+    }
+    Ok((0..view.rewards.len())
+        .map(|i| intrinsic_advantage(view.values[i], view.next_values[i], view.terminated[i], k_i))
+        .collect())
+}
+
+/// Everything the LTC estimators are built from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtcAdvantageParams {
+    /// Discount factor γ (GAE).
+    pub gamma: f32,
+    /// GAE's λ.
+    pub gae_lambda: f32,
+    /// β1, β2, β3: weights of `A_GAE`, `A_L`, `A_I`.
+    pub betas: [f32; 3],
+    /// The env's control period Δt in seconds (the Lie derivative's step).
+    pub dt: f32,
+    /// The current Lyapunov coefficient k (from [`lyapunov_k`]).
+    pub k: f32,
+    /// The exponent α of `V_L^α` (paper: 0.7).
+    pub alpha: f32,
+    /// The intrinsic advantage's k_I.
+    pub intrinsic_k: f32,
+}
+
+/// Which of LTC's advantage terms an estimator returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LtcTerm {
+    /// `A_L` alone (returns: the GAE returns).
+    Lyapunov,
+    /// `A_I` alone (returns: the GAE returns).
+    Intrinsic,
+    /// `β1 · A_GAE + β2 · A_L + β3 · A_I`.
+    Hybrid,
+}
+
+/// An LTC advantage estimator: one of [`LtcTerm`] with its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LtcEstimator {
+    /// The term it computes.
+    pub term: LtcTerm,
+    /// Its parameters.
+    pub params: LtcAdvantageParams,
+}
+
+impl AdvantageEstimator for LtcEstimator {
+    fn name(&self) -> &str {
+        match self.term {
+            LtcTerm::Lyapunov => "lyapunov",
+            LtcTerm::Intrinsic => "intrinsic",
+            LtcTerm::Hybrid => "hybrid",
+        }
+    }
+
+    fn estimate(&self, view: &RolloutView<'_>) -> CoreResult<Advantages> {
+        let p = &self.params;
+        let base = gae(view, p.gamma, p.gae_lambda)?;
+        let advantages = match self.term {
+            LtcTerm::Lyapunov => lyapunov_advantages(view, p.dt, p.k, p.alpha)?,
+            LtcTerm::Intrinsic => intrinsic_advantages(view, p.intrinsic_k)?,
+            LtcTerm::Hybrid => {
+                let [b1, b2, b3] = p.betas;
+                // A zero weight skips its term, so PPO + one part does not need the other part's signals.
+                let a_l = if b2 != 0.0 {
+                    lyapunov_advantages(view, p.dt, p.k, p.alpha)?
+                } else {
+                    vec![0.0; base.advantages.len()]
+                };
+                let a_i = if b3 != 0.0 {
+                    intrinsic_advantages(view, p.intrinsic_k)?
+                } else {
+                    vec![0.0; base.advantages.len()]
+                };
+                (0..base.advantages.len())
+                    .map(|i| b1 * base.advantages[i] + b2 * a_l[i] + b3 * a_i[i])
+                    .collect()
+            }
+        };
+        Ok(Advantages {
+            advantages,
+            returns: base.returns,
+        })
+    }
+}
+
+#[cfg(test)]
+#[path = "advantage_tests.rs"]
+mod tests;
