@@ -3,6 +3,7 @@
 //! trains the Lyapunov critic builds on them.
 
 mod advantage;
+mod critic;
 mod risk;
 
 pub use advantage::{
@@ -10,4 +11,5 @@ pub use advantage::{
     intrinsic_advantage, intrinsic_advantages, lie_derivative, lyapunov_advantage,
     lyapunov_advantages, lyapunov_k,
 };
+pub use critic::LyapunovCritic;
 pub use risk::{LyapunovRisk, lyapunov_risk};
