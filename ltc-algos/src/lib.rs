@@ -4,6 +4,7 @@
 mod checkpoint;
 pub mod ltc;
 pub mod nn;
+pub mod offpolicy;
 pub mod ppo;
 mod registry;
 pub mod runner;

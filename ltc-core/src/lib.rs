@@ -12,6 +12,7 @@ mod env;
 mod error;
 mod fsutil;
 mod recorder;
+mod replay;
 mod seed;
 mod stats;
 mod vec_env;
@@ -31,6 +32,9 @@ pub use env::{Env, EnvSpec, ObsGroup, StepInfo, StepOutcome};
 pub use error::{CoreError, CoreResult};
 pub use fsutil::{write_atomic, write_atomic_with};
 pub use recorder::{CsvRecorder, MemoryRecorder, Record, Recorder, Value};
+pub use replay::{
+    ReplayBuffer, ReplayParts, ReplaySample, available_memory_bytes, check_replay_fits, replay_bytes,
+};
 pub use seed::{SeedStream, derive_seed, rng_for};
 pub use stats::RunningMeanStd;
 pub use vec_env::{EpisodeRecord, VecEnv, VecStep};
