@@ -29,26 +29,26 @@ pub struct PhysicsConfig {
     /// Refresh the hands' mass matrices and free accelerations at every solver iteration (rapier's behaviour);
     /// `false` computes them once per physics step and holds them over its solver iterations, as rapier already
     /// holds the contact responses. Default false: as accurate against the 4-iteration 2 × 1/120 s reference as
-    /// two full 1/120 s steps (`ltc-bench bench hand --accuracy`, see `hand/README.md`), ~1.2× faster.
+    /// two full 1/120 s steps (`ltc-bench bench hand --accuracy`, `docs/physics.md`), ~1.2× faster.
     pub multibody_dynamics_per_substep: bool,
     /// Treat the hands' Coriolis, centrifugal and gyroscopic forces semi-implicitly (rapier's behaviour) instead
-    /// of as explicit forces. Default false: in a random-action catch episode rapier's energy check rejected the
-    /// semi-implicit solve in ~96 % of the steps and re-solved with the plain mass matrix, which is what `false`
+    /// of as explicit forces. Default false: in a random-action catch episode rapier's energy check rejects the
+    /// semi-implicit solve in ~96 % of the steps and re-solves with the plain mass matrix, which is what `false`
     /// does directly (MuJoCo's default Euler integrator is explicit in them too); joint springs and damping stay
-    /// implicit. ~1.1× faster, accuracy in `hand/README.md`.
+    /// implicit. ~1.1× faster, accuracy in `docs/physics.md`.
     pub implicit_coriolis: bool,
     /// rapier's speculative-contact distance in metres: shapes closer than this get contact points and solver rows
     /// before they touch. Default 0.005 (5 mm). rapier's own default, 2 cm (`normalized_prediction_distance` 0.02
     /// for a `length_unit` of 1 m), is sized for metre-scale bodies: with it every finger within 2 cm of the object
-    /// was in contact with it, 54–65 % of the object's solver contacts were 5 mm apart or more (random actions,
-    /// Underarm), the cup got 63 solver contacts per step, and a step ran 1.23× the instructions. 5 mm passes the
-    /// same contact tests (`tests/objects_physics.rs`, `tests/catch_*.rs`); `hand/README.md`, session 8.
+    /// is in contact with it, 54–65 % of the object's solver contacts are 5 mm apart or more (random actions,
+    /// Underarm), the cup gets 63 solver contacts per step, and a step runs 1.23× the instructions. 5 mm passes the
+    /// same contact tests (`tests/objects_physics.rs`, `tests/catch_*.rs`); `docs/physics.md`.
     pub prediction_distance: f32,
     /// The broad phase's change-detection margin in metres: a collider's tree leaf (and its candidate pairs) is
     /// updated when it moves further than this, and pairs exist while the boxes grown by it overlap. Default 0.001
-    /// (1 mm). rapier's, 4 cm (`4e-2 × length_unit`), kept pairs of fingers and object pieces up to 8 cm apart in the
+    /// (1 mm). rapier's, 4 cm (`4e-2 × length_unit`), keeps pairs of fingers and object pieces up to 8 cm apart in the
     /// narrow phase (the cup: ~220 pairs per step for ~12 touching ones); at 1 mm a step runs 8 % fewer
-    /// instructions with the same contacts, resets and returns (`hand/README.md`, session 8). Must be positive.
+    /// instructions with the same contacts, resets and returns (`docs/physics.md`). Must be positive.
     pub broad_phase_margin: f32,
 }
 

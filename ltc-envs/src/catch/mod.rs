@@ -1,4 +1,4 @@
-//! The eight two-hand throw-catch tasks of DexCatch (issue 4): task table, config, 424-value observation, 52-value
+//! The eight two-hand throw-catch tasks of DexCatch: task table, config, 424-value observation, 52-value
 //! action, reward, resets, and the rapier env.
 //!
 //! - [`Task`] / [`TaskParams`]: the eight ids (`overarm`, …, `overarmrightleft45`), poses, goals and constants.

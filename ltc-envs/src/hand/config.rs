@@ -78,8 +78,8 @@ impl Default for HandConfig {
     }
 }
 
-/// How one control step is integrated. The defaults are the fastest configuration that met the accuracy bar
-/// (see `ltc-envs/src/hand/README.md`).
+/// How one control step is integrated. The defaults are the fastest configuration that meets the accuracy bar
+/// (see `docs/physics.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverConfig {

@@ -1,4 +1,4 @@
-//! The Shadow-style hand in rapier3d (issue 3): description file, loader, motors, tendon coupling, sensing, floating base.
+//! The Shadow-style hand in rapier3d: description file, loader, motors, tendon coupling, sensing, floating base.
 //!
 //! - [`HandModel`]: the MJCF hand (embedded `assets/shadow_hand.xml` or a file) loaded with `rapier3d-mjcf` and checked.
 //! - [`Hand`]: one hand inserted into caller-owned rapier sets ([`RapierSets`]); actions, base wrench, sensing, reset.

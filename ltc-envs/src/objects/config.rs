@@ -150,9 +150,9 @@ pub struct ObjectsConfig {
     /// loader calls [`ObjectsConfig::resolve_relative_to`] (`ltc-bench` does), otherwise against the current
     /// working directory.
     pub dir: PathBuf,
-    /// Training objects (paper names). Default: the 9 of issue 5.
+    /// Training objects (paper names). Default: the 9 training objects of `table.rs`.
     pub train: Vec<String>,
-    /// Held-out test objects (paper names). Default: the 11 of issue 5.
+    /// Held-out test objects (paper names). Default: the 11 test objects of `table.rs`.
     pub test: Vec<String>,
     /// Which objects the environment uses: `train` (default), `test` or `all`.
     pub split: SplitSelection,

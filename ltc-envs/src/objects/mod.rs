@@ -1,4 +1,4 @@
-//! The everyday-object catalog (issue 5): embedded shapes and the mesh collection, split, randomization, shape features.
+//! The everyday-object catalog: embedded shapes and the mesh collection, split, randomization, shape features.
 //!
 //! - [`ObjectsConfig`] — the `[objects]` config section (source, lists, split, randomization, disturbance).
 //! - [`ObjectCatalog::load`] — builds or loads the 20 objects: collider [`SharedShape`](rapier3d::geometry::SharedShape),

@@ -2,7 +2,7 @@
 //! collision-mesh bounding box measured in that collection (bidexhands-facts §8.2).
 //!
 //! The paper names only 7 of its 20 objects (apple, banana, poker, mug, pen, scissors, …); the 9/11 train/test split
-//! below is **ours** (issue 5), chosen so that every shape class has members on both sides.
+//! below is **ours**, chosen so that every shape class has members on both sides.
 
 use serde::{Deserialize, Serialize};
 
