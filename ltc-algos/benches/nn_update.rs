@@ -1,6 +1,6 @@
 //! Criterion benchmark, burn and the dense engine side by side: one update of the MLP 424-256-256-128-52 (ELU) at batch 4096, forward + backward + Adam,
 //! and a PPO-on-Pendulum-sized update (3-64-64-1 at batch 64). Compare with `shared/peers/torch_mlp.py` run in the
-//! same session (`ltc-bench bench nn --peer-python ...` prints both side by side).
+//! same machine at the same time (`ltc-bench bench nn --peer-python ...` prints both side by side).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ltc_algos::nn::dense::{Kernel, MatRef, matmul_with};

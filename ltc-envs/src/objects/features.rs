@@ -174,9 +174,9 @@ pub fn extent_ratios(points: &[[f32; 3]]) -> [f64; 2] {
 ///    cross-section stays round while its bounding box looks flat), which the global statistics cannot.
 ///
 /// Small 1/3/5 mean elongated, small 2/4/6 flat, all near 1 regular. The eigenvalue features of Demantké et al.
-/// (linearity (λ1−λ2)/λ1, planarity (λ2−λ3)/λ1, sphericity λ3/λ1) were tried first and dropped: all three are
-/// normalised by λ1, so a long flat object (scissors, 202 × 97 × 16 mm: λ2/λ1 ≈ 0.15) scores as linear and the
-/// clustering put it with the pen.
+/// (linearity (λ1−λ2)/λ1, planarity (λ2−λ3)/λ1, sphericity λ3/λ1) are not used: all three are normalised by λ1,
+/// so a long flat object (scissors, 202 × 97 × 16 mm: λ2/λ1 ≈ 0.15) scores as linear and the clustering puts it
+/// with the pen.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeometricDescriptor {
     /// Number of slices along the main axis (default 8).

@@ -59,7 +59,7 @@ const fn spec(
     }
 }
 
-/// All 20 objects, training objects first, in the order of the issue.
+/// All 20 objects, the training objects first, then the test objects.
 pub const OBJECT_SPECS: [ObjectSpec; 20] = [
     spec("apple", "plastic_apple", Split::Train, [77.0, 77.0, 73.0]),
     spec(
