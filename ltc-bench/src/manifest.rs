@@ -1,25 +1,41 @@
-//! `manifest.json`: what produced a run (git revision, seed, versions, command, times).
+//! `manifest.json`: what produced a run — the build (git revision, compiler, locked versions, physics forks, NN
+//! engine), the machine (CPU vector extensions, threads), the command line, the seed and the times.
+//!
+//! The build facts are embedded by `build.rs` when the binary is compiled, so they describe the binary that ran,
+//! wherever it is run from. Results differ between machines with and without AVX-512: the dense NN engine picks its
+//! matrix kernels at run time (`gemm`, `pulp`), and kernels of different widths sum in different orders.
 
+use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::Command;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
 
+/// The NN engine every registered agent trains with.
+pub const NN_ENGINE: &str = "ltc_algos::nn::dense";
+
+/// `(package, version)` of the ltc crates, the physics forks and the key numeric crates, from `Cargo.lock`.
+const LOCKED_VERSIONS: &[(&str, &str)] = include!(concat!(env!("OUT_DIR"), "/locked_versions.rs"));
+
 /// The manifest of one run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
-    /// `git rev-parse HEAD` of the working tree, or `unknown`.
+    /// The git revision (`HEAD`, 40 hex digits) the binary was built from, or `unknown` when it was built outside
+    /// a git checkout.
     pub git_revision: String,
-    /// Whether the working tree had uncommitted changes to tracked files.
+    /// Whether tracked files differed from that revision when the binary was built.
     pub git_dirty: bool,
     /// The run seed.
     pub seed: u64,
-    /// The command line.
-    pub command: Vec<String>,
-    /// Versions of ltc and of the numeric crates it uses.
-    pub versions: Vec<(String, String)>,
-    /// Worker threads.
+    /// The command line as a user would retype it: `ltc-bench` and the arguments as given.
+    pub command: String,
+    /// How the binary was built.
+    #[serde(default)]
+    pub build: BuildInfo,
+    /// The machine that ran it.
+    #[serde(default)]
+    pub host: HostInfo,
+    /// Worker threads (`train.threads`).
     pub threads: usize,
     /// Start, UTC, ISO 8601.
     pub start_utc: String,
@@ -39,19 +55,149 @@ pub struct Manifest {
     pub final_eval_success_rate: Option<f64>,
 }
 
-fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).output().ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_owned())
+/// How the binary was built (embedded at compile time).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BuildInfo {
+    /// `rustc -V` of the compiler.
+    pub rustc: String,
+    /// The target triple.
+    pub target: String,
+    /// The cargo profile's base (`debug` or `release`).
+    pub profile: String,
+    /// The NN engine that trains (see [`NN_ENGINE`]).
+    pub nn_engine: String,
+    /// The physics forks, as `package version` (version `upstream+ltc.N`: N patches on the upstream release).
+    pub physics_forks: Vec<String>,
+    /// Locked versions of the ltc crates, the forks and the key numeric crates (several versions joined by `, `).
+    pub versions: BTreeMap<String, String>,
 }
 
-/// The current git revision and dirty flag.
-pub fn git_state() -> (String, bool) {
-    let rev = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty =
-        git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-    (rev, dirty)
+/// The machine a run ran on (detected at run time).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HostInfo {
+    /// The CPU model (`model name` of `/proc/cpuinfo`), or `unknown`.
+    pub cpu: String,
+    /// The CPU's vector extensions among those the numeric crates dispatch on (e.g. `avx2`, `fma`, `avx512f`).
+    pub vector_extensions: Vec<String>,
+    /// Logical CPUs available to the process.
+    pub logical_cpus: usize,
+}
+
+impl Manifest {
+    /// A manifest for a run starting now: build and host facts filled in, no results yet.
+    pub fn start(seed: u64, command: String, threads: usize, env_steps: u64) -> Self {
+        Self {
+            git_revision: env!("LTC_GIT_REVISION").into(),
+            git_dirty: env!("LTC_GIT_DIRTY") == "true",
+            seed,
+            command,
+            build: BuildInfo::embedded(),
+            host: HostInfo::detect(),
+            threads,
+            start_utc: now_utc(),
+            end_utc: String::new(),
+            wall_s: 0.0,
+            env_steps,
+            resumed_from_step: (env_steps > 0).then_some(env_steps),
+            final_eval_return_mean: None,
+            final_eval_return_std: None,
+            final_eval_success_rate: None,
+        }
+    }
+}
+
+impl BuildInfo {
+    /// The facts `build.rs` embedded.
+    pub fn embedded() -> Self {
+        let mut versions: BTreeMap<String, String> = BTreeMap::new();
+        for (name, version) in LOCKED_VERSIONS {
+            versions
+                .entry((*name).to_owned())
+                .and_modify(|v| *v = format!("{v}, {version}"))
+                .or_insert_with(|| (*version).to_owned());
+        }
+        Self {
+            rustc: env!("LTC_RUSTC_VERSION").into(),
+            target: env!("LTC_BUILD_TARGET").into(),
+            profile: env!("LTC_BUILD_PROFILE").into(),
+            nn_engine: NN_ENGINE.into(),
+            physics_forks: LOCKED_VERSIONS
+                .iter()
+                .filter(|(_, v)| v.contains("+ltc."))
+                .map(|(n, v)| format!("{n} {v}"))
+                .collect(),
+            versions,
+        }
+    }
+}
+
+impl HostInfo {
+    /// Detects this machine's CPU.
+    pub fn detect() -> Self {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find_map(|l| l.strip_prefix("model name")?.split_once(':'))
+                    .map(|(_, m)| m.trim().to_owned())
+            })
+            .unwrap_or_else(|| "unknown".into());
+        Self {
+            cpu,
+            vector_extensions: vector_extensions(),
+            logical_cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        }
+    }
+}
+
+/// The vector extensions of this CPU that matter to the numeric crates' run-time dispatch, in a fixed order.
+pub fn vector_extensions() -> Vec<String> {
+    let mut found: Vec<&str> = Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        macro_rules! probe {
+            ($($f:tt),*) => { $( if std::arch::is_x86_feature_detected!($f) { found.push($f); } )* };
+        }
+        probe!(
+            "sse4.2",
+            "avx",
+            "avx2",
+            "fma",
+            "avx512f",
+            "avx512bw",
+            "avx512dq",
+            "avx512vl",
+            "avx512vnni"
+        );
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        macro_rules! probe {
+            ($($f:tt),*) => { $( if std::arch::is_aarch64_feature_detected!($f) { found.push($f); } )* };
+        }
+        probe!("neon", "sve", "sve2");
+    }
+    found.into_iter().map(str::to_owned).collect()
+}
+
+/// `args` (the process's, the binary first) as a user would retype them: `ltc-bench`, then each argument, quoted
+/// for a POSIX shell where it needs it.
+pub fn command_line(args: impl IntoIterator<Item = String>) -> String {
+    let mut words = vec!["ltc-bench".to_owned()];
+    words.extend(args.into_iter().skip(1).map(|a| shell_quote(&a)));
+    words.join(" ")
+}
+
+fn shell_quote(arg: &str) -> String {
+    let plain = !arg.is_empty()
+        && arg
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c));
+    if plain {
+        arg.to_owned()
+    } else {
+        format!("'{}'", arg.replace('\'', r"'\''"))
+    }
 }
 
 /// The manifest at `path`, if there is a readable one.
@@ -83,24 +229,87 @@ pub fn now_utc() -> String {
     )
 }
 
-/// Versions recorded in every manifest.
-pub fn versions() -> Vec<(String, String)> {
-    vec![
-        ("ltc".into(), env!("CARGO_PKG_VERSION").into()),
-        ("burn".into(), "0.22.1".into()),
-        ("rapier3d".into(), "0.36.1".into()),
-        (
-            "rustc".into(),
-            option_env!("RUSTC_VERSION")
-                .unwrap_or("see rust-toolchain")
-                .into(),
-        ),
-    ]
-}
-
 /// Writes the manifest atomically.
 pub fn write(path: &Path, m: &Manifest) -> anyhow::Result<()> {
     let text = serde_json::to_vec_pretty(m)?;
     ltc_core::write_atomic(path, &text)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_line_names_the_binary_not_its_path_and_quotes_what_needs_it() {
+        let args = [
+            "/abs/target/release/ltc-bench",
+            "run",
+            "configs/x.toml",
+            "--seed",
+            "1",
+        ];
+        assert_eq!(
+            command_line(args.map(String::from)),
+            "ltc-bench run configs/x.toml --seed 1"
+        );
+        let args = [
+            "ltc-bench",
+            "run",
+            "my runs/a.toml",
+            "--set",
+            "experiment.name=it's",
+        ];
+        assert_eq!(
+            command_line(args.map(String::from)),
+            r"ltc-bench run 'my runs/a.toml' --set 'experiment.name=it'\''s'"
+        );
+    }
+
+    #[test]
+    fn build_info_has_the_compiler_the_forks_and_the_engine() {
+        let b = BuildInfo::embedded();
+        assert!(b.rustc.starts_with("rustc 1."), "{}", b.rustc);
+        assert_eq!(b.nn_engine, "ltc_algos::nn::dense");
+        for fork in ["ltc-rapier3d 0.36.1+ltc.", "ltc-parry3d 0.31.1+ltc."] {
+            assert!(
+                b.physics_forks.iter().any(|f| f.starts_with(fork)),
+                "{fork} missing from {:?}",
+                b.physics_forks
+            );
+        }
+        for crate_name in ["ltc-bench", "ltc-envs", "ltc-rapier3d", "gemm", "nalgebra"] {
+            assert!(
+                b.versions.contains_key(crate_name),
+                "{crate_name}: {:?}",
+                b.versions
+            );
+        }
+        assert_eq!(b.versions["ltc-bench"], env!("CARGO_PKG_VERSION"));
+    }
+
+    #[test]
+    fn the_revision_is_a_commit_hash_or_unknown() {
+        let m = Manifest::start(3, "ltc-bench run x.toml".into(), 2, 0);
+        let rev = &m.git_revision;
+        assert!(
+            rev == "unknown" || (rev.len() == 40 && rev.chars().all(|c| c.is_ascii_hexdigit())),
+            "{rev}"
+        );
+        assert!(m.host.logical_cpus >= 1);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_extensions_match_the_cpu() {
+        let ext = vector_extensions();
+        assert_eq!(
+            ext.iter().any(|e| e == "avx2"),
+            std::arch::is_x86_feature_detected!("avx2")
+        );
+        assert_eq!(
+            ext.iter().any(|e| e == "avx512f"),
+            std::arch::is_x86_feature_detected!("avx512f")
+        );
+    }
 }

@@ -59,7 +59,7 @@ pub fn run_one(
     cfg: &ExperimentConfig,
     seed: u64,
     out: &Path,
-    command: &[String],
+    command: &str,
 ) -> Result<manifest::Manifest> {
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -95,23 +95,7 @@ pub fn run_one(
         }
         None => (RunState::default(), CsvRecorder::create(&metrics)),
     };
-    let (rev, dirty) = manifest::git_state();
-    let mut m = manifest::Manifest {
-        git_revision: rev,
-        git_dirty: dirty,
-        seed,
-        command: command.to_vec(),
-        versions: manifest::versions(),
-        threads: cfg.train.threads,
-        start_utc: manifest::now_utc(),
-        end_utc: String::new(),
-        wall_s: 0.0,
-        env_steps: state.env_steps,
-        resumed_from_step: (state.env_steps > 0).then_some(state.env_steps),
-        final_eval_return_mean: None,
-        final_eval_return_std: None,
-        final_eval_success_rate: None,
-    };
+    let mut m = manifest::Manifest::start(seed, command.into(), cfg.train.threads, state.env_steps);
     manifest::write(&dir.join("manifest.json"), &m)?;
     let settings = RunSettings {
         total_env_steps: cfg.train.total_env_steps,
@@ -169,7 +153,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let seeds = args
         .seed
         .map_or_else(|| cfg.experiment.seeds.clone(), |s| vec![s]);
-    let command: Vec<String> = std::env::args().collect();
+    let command = manifest::command_line(std::env::args());
     let exp_dir = args.out.join(&cfg.experiment.name);
     let mut lines = vec!["seed,final_eval_return_mean,final_eval_return_std,final_eval_success_rate,wall_s,git_revision".to_string()];
     for &seed in &seeds {
