@@ -257,7 +257,8 @@ fn bench_task(
         .map(|i| cfg.build(i, args.envs))
         .collect::<Result<Vec<_>, _>>()?;
     let mut venv = VecEnv::new(envs, args.threads > 1)?;
-    venv.reset(args.seed);
+    venv.reset(args.seed)
+        .with_context(|| format!("resetting {} envs of {}", args.envs, task.id()))?;
     let build_s = t0.elapsed().as_secs_f64();
     let mut rng = rng_for(args.seed, "bench-actions", 0);
     let mut actions = vec![0.0f32; args.envs * venv.spec().act_dim];

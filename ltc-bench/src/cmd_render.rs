@@ -251,10 +251,10 @@ fn draw_png(scene: &SceneOutline, title: &str, view: &View, size: u32, path: &Pa
 
 /// The scenes of one random-action episode from the env's seed-0 reset: the initial one, then one per control step
 /// until the episode ends or `steps` are done.
-fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Vec<SceneOutline> {
+fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Result<Vec<SceneOutline>> {
     let spec = env.spec().clone();
     let mut obs = vec![0.0; spec.obs_dim];
-    env.reset(Some(0), &mut obs);
+    env.reset(Some(0), &mut obs).context("resetting the env")?;
     let mut rng = rng_for(0, "render", 0);
     let mut scenes = vec![scene_outline(env)];
     let mut action = vec![0.0; spec.act_dim];
@@ -262,13 +262,15 @@ fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Vec<Scen
         action
             .iter_mut()
             .for_each(|a| *a = rng.random_range(-1.0f32..=1.0));
-        let out = env.step(&action, &mut obs);
+        let out = env
+            .step(&action, &mut obs)
+            .with_context(|| format!("stepping the env (step {})", scenes.len()))?;
         scenes.push(scene_outline(env));
         if out.terminated || out.truncated {
             break;
         }
     }
-    scenes
+    Ok(scenes)
 }
 
 /// The GIF palette: the 6 × 6 × 6 colour cube (levels 0, 51, …, 255).
@@ -340,7 +342,8 @@ pub fn run_render(args: &RenderArgs) -> Result<()> {
         };
         let mut env = build_catch_env(&catch, &cfg.hand, &cfg.objects, 0, 1)?;
         let mut obs = vec![0.0; env.spec().obs_dim];
-        env.reset(Some(0), &mut obs);
+        env.reset(Some(0), &mut obs)
+            .with_context(|| format!("resetting {}", task.id()))?;
         let scene = scene_outline(&env);
         let title = format!("{} (object {})", task.id(), env.object().name);
         for view in &VIEWS {
@@ -352,7 +355,8 @@ pub fn run_render(args: &RenderArgs) -> Result<()> {
             writeln!(out, "{}", path.display())?;
         }
         if args.gif_steps > 0 {
-            let scenes = episode_scenes(&mut env, args.gif_steps);
+            let scenes = episode_scenes(&mut env, args.gif_steps)
+                .with_context(|| format!("{}: random-action episode", task.id()))?;
             let path = args.out.join(format!("{}_episode.gif", task.id()));
             ltc_core::write_atomic_with(&path, |tmp| {
                 draw_gif(&scenes, &title, &VIEWS[0], args.size, tmp)

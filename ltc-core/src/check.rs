@@ -82,7 +82,8 @@ fn check_obs(env: &dyn Env, obs: &[f32], when: &str) -> CoreResult<()> {
 /// Runs `env` for `episodes` episodes with random actions (uniform in the bounds, and the bounds themselves) and
 /// checks: the spec is consistent, observations are finite and within bounds, rewards are finite, `reset(Some(s))`
 /// is deterministic (same seed → same first observation and same trajectory), and episodes that do not terminate
-/// are truncated exactly at `max_episode_steps`.
+/// are truncated exactly at `max_episode_steps`, and a step with a NaN action value is an error (not clipped or
+/// replaced).
 pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<CheckReport> {
     check_spec(env)?;
     let (d, a, horizon) = (
@@ -99,7 +100,8 @@ pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<Ch
         truncated_at_horizon: 0,
     };
     for ep in 0..episodes {
-        env.reset(Some(seed.wrapping_add(ep as u64)), &mut obs);
+        env.reset(Some(seed.wrapping_add(ep as u64)), &mut obs)
+            .map_err(|e| fail(format!("episode {ep}, reset: {e}")))?;
         check_obs(env, &obs, "reset")?;
         for t in 0..horizon + 1 {
             let act: Vec<f32> = match t % 10 {
@@ -111,7 +113,9 @@ pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<Ch
                     .map(|(&l, &h)| rng.random_range(l..h))
                     .collect(),
             };
-            let out = env.step(&act, &mut obs);
+            let out = env
+                .step(&act, &mut obs)
+                .map_err(|e| fail(format!("episode {ep}, step {t}: {e}")))?;
             report.steps += 1;
             check_obs(env, &obs, &format!("episode {ep}, step {t}"))?;
             if !out.reward.is_finite() {
@@ -141,35 +145,63 @@ pub fn check_env(env: &mut dyn Env, seed: u64, episodes: usize) -> CoreResult<Ch
         }
     }
     check_determinism(env, seed, a)?;
+    check_rejects_nan_action(env, seed)?;
     Ok(report)
 }
 
 fn check_determinism(env: &mut dyn Env, seed: u64, act_dim: usize) -> CoreResult<()> {
     let d = env.spec().obs_dim;
     let steps = env.spec().max_episode_steps.min(20);
-    let run = |env: &mut dyn Env| {
+    let run = |env: &mut dyn Env| -> CoreResult<Vec<f32>> {
         let mut obs = vec![0.0; d];
-        env.reset(Some(seed ^ 0xDEAD_BEEF), &mut obs);
+        env.reset(Some(seed ^ 0xDEAD_BEEF), &mut obs)
+            .map_err(|e| fail(format!("determinism run, reset: {e}")))?;
         let mut trace = obs.clone();
         for t in 0..steps {
             let act: Vec<f32> = (0..act_dim)
                 .map(|i| (0.3 * (t + i) as f32).sin() * 0.5)
                 .collect();
-            let out = env.step(&act, &mut obs);
+            let out = env
+                .step(&act, &mut obs)
+                .map_err(|e| fail(format!("determinism run, step {t}: {e}")))?;
             trace.extend_from_slice(&obs);
             trace.push(out.reward);
             if out.terminated || out.truncated {
                 break;
             }
         }
-        trace
+        Ok(trace)
     };
-    let first = run(env);
-    let second = run(env);
+    let first = run(env)?;
+    let second = run(env)?;
     if first != second {
         return Err(fail(
             "reset with the same seed and the same actions gave different trajectories".into(),
         ));
     }
     Ok(())
+}
+
+fn check_rejects_nan_action(env: &mut dyn Env, seed: u64) -> CoreResult<()> {
+    let spec = env.spec();
+    let mut obs = vec![0.0; spec.obs_dim];
+    let mut act: Vec<f32> = spec
+        .act_low
+        .iter()
+        .zip(&spec.act_high)
+        .map(|(l, h)| 0.5 * (l + h))
+        .collect();
+    let Some(last) = act.len().checked_sub(1) else {
+        return Ok(());
+    };
+    act[last] = f32::NAN;
+    env.reset(Some(seed), &mut obs)
+        .map_err(|e| fail(format!("NaN-action check, reset: {e}")))?;
+    if env.step(&act, &mut obs).is_ok() {
+        return Err(fail(format!(
+            "a step with action[{last}] = NaN succeeded; a non-finite action must be an error"
+        )));
+    }
+    env.reset(Some(seed), &mut obs)
+        .map_err(|e| fail(format!("reset after the NaN-action check: {e}")))
 }

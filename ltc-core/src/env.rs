@@ -6,6 +6,42 @@
 
 use std::ops::Range;
 
+/// A failure inside an environment's `reset` or `step`. The message is written by the environment and names what
+/// failed (which value, which body, which file); the [`crate::VecEnv`] adds the env index and step when it wraps it
+/// into [`crate::CoreError::Env`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct EnvError {
+    message: String,
+}
+
+impl EnvError {
+    /// An error with the environment's own description of what failed.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+        }
+    }
+
+    /// Action value `index` is `value` (NaN or infinite): an agent produced it, and it is not replaced.
+    pub fn non_finite_action(index: usize, value: f32) -> Self {
+        Self::new(format!("action[{index}] is {value}, not a finite number"))
+    }
+
+    /// What failed.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+}
+
+/// Checks that every value of `action` is finite; the first one that is not is the error.
+pub fn check_finite_action(action: &[f32]) -> Result<(), EnvError> {
+    match action.iter().position(|a| !a.is_finite()) {
+        Some(i) => Err(EnvError::non_finite_action(i, action[i])),
+        None => Ok(()),
+    }
+}
+
 /// A named, contiguous block of the observation vector (for example `object_pose` at 398..405).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObsGroup {
@@ -68,6 +104,22 @@ impl EnvSpec {
     }
 }
 
+/// Names of [`StepInfo::scalars`] that the runner's evaluation reads where an environment reports them (the catch
+/// tasks do; Pendulum does not, and its evaluation leaves these columns blank).
+pub mod info_keys {
+    /// 1 when the episode's return so far reached the task's success threshold (the paper's metric), else 0.
+    pub const SUCCESS_RETURN: &str = "success_return";
+    /// 1 when the object is within the success distance of the goal at this step, else 0.
+    pub const SUCCESS_DISTANCE: &str = "success_distance";
+    /// Distance from the object to the goal (m).
+    pub const GOAL_DIST: &str = "goal_dist";
+    /// Why the episode ended early, as an integer code in `0..RESET_CAUSE_CODES`; 0 means it did not end early.
+    /// The environment documents its codes (the catch tasks: `ResetCause::code` in `ltc-envs/src/catch/reset.rs`).
+    pub const RESET_CAUSE: &str = "reset_cause";
+    /// Number of distinct reset-cause codes (one metrics column each).
+    pub const RESET_CAUSE_CODES: usize = 8;
+}
+
 /// Extra per-step information.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepInfo {
@@ -97,9 +149,16 @@ pub trait Env: Send {
 
     /// Starts a new episode and writes its first observation into `obs` (length `obs_dim`). With `Some(seed)` the
     /// environment's random stream is re-seeded first (same seed → same episode); with `None` it continues.
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]);
+    /// An error means the environment is unusable until the next successful reset.
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError>;
 
     /// Applies `action` (length `act_dim`, clipped by the environment to its bounds) and writes the next
-    /// observation into `obs`.
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome;
+    /// observation into `obs`. A non-finite action value is an error, not clipped or replaced.
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError>;
+
+    /// The name of this instance's variant where environments of one id differ (the catch tasks: the object's
+    /// name), for per-variant evaluation rows and error messages; `None` when all instances are alike.
+    fn variant(&self) -> Option<&str> {
+        None
+    }
 }

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use crate::env::EnvError;
+
 /// Errors raised by core utilities (recorders, file writes, estimator registry, environment checks).
 #[derive(Debug, thiserror::Error)]
 pub enum CoreError {
@@ -48,6 +50,20 @@ pub enum CoreError {
     /// An agent failed while acting or updating.
     #[error("agent: {0}")]
     Agent(String),
+    /// Environment `env_index` of a [`crate::VecEnv`] failed; the vector must be reset before it is stepped again.
+    #[error("env {env_index} ({env}): {during} failed at its step {env_step}: {source}")]
+    Env {
+        /// Index of the environment in its vector.
+        env_index: usize,
+        /// Steps that environment had taken since the vector's reset, the failing one included (0: the reset).
+        env_step: u64,
+        /// `step`, or `reset` (the initial reset or the automatic one after an episode ended).
+        during: &'static str,
+        /// The environment's id, with its variant where it names one (`overarm/apple`).
+        env: String,
+        /// What the environment reported.
+        source: EnvError,
+    },
     /// A recorder was asked to write a row whose columns do not match its header.
     #[error("{path}: row has columns {got:?}, but the file's header is {expected:?}")]
     Columns {

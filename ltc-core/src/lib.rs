@@ -27,7 +27,9 @@ pub use config::{
     ConfigError, EvalConfig, ExperimentSection, TrainConfig, check_path_name, check_positive,
     check_range,
 };
-pub use env::{Env, EnvSpec, ObsGroup, StepInfo, StepOutcome};
+pub use env::{
+    Env, EnvError, EnvSpec, ObsGroup, StepInfo, StepOutcome, check_finite_action, info_keys,
+};
 pub use error::{CoreError, CoreResult};
 pub use fsutil::{write_atomic, write_atomic_with};
 pub use recorder::{CsvRecorder, MemoryRecorder, Record, Recorder, Value};

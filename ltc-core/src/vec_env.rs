@@ -8,7 +8,7 @@ use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
-use crate::env::{Env, EnvSpec, StepOutcome};
+use crate::env::{Env, EnvError, EnvSpec, StepOutcome};
 use crate::error::{CoreError, CoreResult};
 use crate::seed::derive_seed;
 
@@ -25,6 +25,17 @@ pub struct EpisodeRecord {
     pub success: Option<bool>,
     /// Whether it ended by termination (`true`) or truncation (`false`).
     pub terminated: bool,
+    /// The named scalars of the episode's final step ([`crate::StepInfo::scalars`]).
+    pub scalars: Vec<(&'static str, f64)>,
+    /// The environment's [`Env::variant`] (for the catch tasks, the object).
+    pub variant: Option<String>,
+}
+
+impl EpisodeRecord {
+    /// The final step's scalar `name`, if the environment reports it.
+    pub fn scalar(&self, name: &str) -> Option<f64> {
+        self.scalars.iter().find(|(k, _)| *k == name).map(|&(_, v)| v)
+    }
 }
 
 /// The result of stepping all environments once.
@@ -53,6 +64,10 @@ struct Slot {
     env: Box<dyn Env>,
     ret: f64,
     len: usize,
+    /// Steps since the vector's reset.
+    steps: u64,
+    /// The failure of its last step or automatic reset, reported by [`VecEnv::step`].
+    error: Option<(&'static str, EnvError)>,
     /// Nanoseconds its last step (and reset, if it finished) took; a parallel step runs each thread's own envs
     /// dearest first.
     cost_ns: u64,
@@ -131,6 +146,8 @@ impl VecEnv {
                 env,
                 ret: 0.0,
                 len: 0,
+                steps: 0,
+                error: None,
                 cost_ns: 0,
             })
             .collect();
@@ -164,8 +181,9 @@ impl VecEnv {
         &self.obs
     }
 
-    /// Resets every environment; environment `i` is seeded with `derive_seed(seed, "env", i)`.
-    pub fn reset(&mut self, seed: u64) -> &[f32] {
+    /// Resets every environment; environment `i` is seeded with `derive_seed(seed, "env", i)`. The first failing
+    /// environment's error is returned as [`CoreError::Env`].
+    pub fn reset(&mut self, seed: u64) -> CoreResult<&[f32]> {
         let d = self.spec.obs_dim;
         for (i, (slot, o)) in self
             .slots
@@ -173,15 +191,21 @@ impl VecEnv {
             .zip(self.obs.chunks_mut(d))
             .enumerate()
         {
-            slot.env.reset(Some(derive_seed(seed, "env", i as u64)), o);
             slot.ret = 0.0;
             slot.len = 0;
+            slot.steps = 0;
+            slot.error = None;
+            if let Err(e) = slot.env.reset(Some(derive_seed(seed, "env", i as u64)), o) {
+                return Err(env_error(i, slot, "reset", e));
+            }
         }
-        &self.obs
+        Ok(&self.obs)
     }
 
     /// Steps every environment with its row of `actions` (`num_envs × act_dim`), resets finished ones and returns
-    /// the step's data. Environments continue their own random streams across resets.
+    /// the step's data. Environments continue their own random streams across resets. If an environment's step or
+    /// automatic reset fails, the lowest-indexed failure is returned as [`CoreError::Env`] and the vector must be
+    /// [`VecEnv::reset`] before it is stepped again.
     pub fn step(&mut self, actions: &[f32]) -> CoreResult<&VecStep> {
         let (n, d, a) = (self.slots.len(), self.spec.obs_dim, self.spec.act_dim);
         if actions.len() != n * a {
@@ -196,10 +220,17 @@ impl VecEnv {
         // is the same as resetting them one after the other afterwards, without a serial tail.
         let work = |((slot, out), (act, (fin, obs))): StepItem<'_>| {
             let start = Instant::now();
-            *out = slot.env.step(act, fin);
+            slot.steps += 1;
+            match slot.env.step(act, fin) {
+                Ok(o) => *out = o,
+                Err(e) => slot.error = Some(("step", e)),
+            }
             obs.copy_from_slice(fin);
-            if out.terminated || out.truncated {
-                slot.env.reset(None, obs);
+            if slot.error.is_none()
+                && (out.terminated || out.truncated)
+                && let Err(e) = slot.env.reset(None, obs)
+            {
+                slot.error = Some(("reset", e));
             }
             slot.cost_ns = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
         };
@@ -210,6 +241,12 @@ impl VecEnv {
             run_with_affinity(pairs.zip(data).collect(), |item| item.0.0.cost_ns, work);
         } else {
             pairs.zip(data).for_each(work);
+        }
+        if let Some(i) = self.slots.iter().position(|s| s.error.is_some()) {
+            let slot = &mut self.slots[i];
+            if let Some((during, e)) = slot.error.take() {
+                return Err(env_error(i, slot, during, e));
+            }
         }
         last.rewards.clear();
         last.terminated.clear();
@@ -228,12 +265,29 @@ impl VecEnv {
                     length: slot.len,
                     success: out.info.success,
                     terminated: out.terminated,
+                    scalars: out.info.scalars.clone(),
+                    variant: slot.env.variant().map(str::to_owned),
                 });
                 slot.ret = 0.0;
                 slot.len = 0;
             }
         }
         Ok(&self.last)
+    }
+}
+
+/// Wraps the failure of `slot` (environment `index`) with its context.
+fn env_error(index: usize, slot: &Slot, during: &'static str, source: EnvError) -> CoreError {
+    let id = &slot.env.spec().id;
+    CoreError::Env {
+        env_index: index,
+        env_step: slot.steps,
+        during,
+        env: slot
+            .env
+            .variant()
+            .map_or_else(|| id.clone(), |v| format!("{id}/{v}")),
+        source,
     }
 }
 
@@ -253,7 +307,7 @@ mod tests {
         fn spec(&self) -> &EnvSpec {
             &self.spec
         }
-        fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+        fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
             if seed.is_some() {
                 self.episode = 0;
             } else {
@@ -261,15 +315,24 @@ mod tests {
             }
             self.step = 0;
             obs.copy_from_slice(&[self.episode as f32, 0.0]);
+            Ok(())
         }
-        fn step(&mut self, _action: &[f32], obs: &mut [f32]) -> StepOutcome {
+        fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
+            crate::env::check_finite_action(action)?;
             self.step += 1;
             obs.copy_from_slice(&[self.episode as f32, self.step as f32]);
-            StepOutcome {
+            Ok(StepOutcome {
                 reward: 1.0,
                 terminated: self.step == self.length,
+                info: crate::env::StepInfo {
+                    success: None,
+                    scalars: vec![("step", self.step as f64)],
+                },
                 ..StepOutcome::default()
-            }
+            })
+        }
+        fn variant(&self) -> Option<&str> {
+            Some(["a", "b", "c"][self.length - 2])
         }
     }
 
@@ -320,7 +383,7 @@ mod tests {
     fn finished_envs_reset_and_keep_their_final_observation() {
         for parallel in [false, true] {
             let mut v = counters(parallel);
-            v.reset(0);
+            v.reset(0).expect("reset");
             v.step(&[0.0; 3]).expect("step 1");
             let s = v.step(&[0.0; 3]).expect("step 2");
             // Env 0 (length 2) ended: its final observation is the last step's, its next one the new episode's.
@@ -332,6 +395,8 @@ mod tests {
             );
             assert_eq!(s.episodes.len(), 1);
             assert_eq!((s.episodes[0].env_index, s.episodes[0].length), (0, 2));
+            assert_eq!(s.episodes[0].scalar("step"), Some(2.0));
+            assert_eq!(s.episodes[0].variant.as_deref(), Some("a"));
             assert_eq!(
                 v.obs(),
                 [1.0, 0.0, 0.0, 2.0, 0.0, 2.0],
@@ -343,6 +408,37 @@ mod tests {
                 v.obs(),
                 [1.0, 1.0, 1.0, 0.0, 0.0, 3.0],
                 "parallel {parallel}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_failing_env_is_named_with_its_index_and_step() {
+        for parallel in [false, true] {
+            let mut v = counters(parallel);
+            v.reset(0).expect("reset");
+            v.step(&[0.0; 3]).expect("step 1");
+            v.step(&[0.0; 3]).expect("step 2");
+            let err = v
+                .step(&[0.0, f32::NAN, 0.0])
+                .expect_err("NaN action of env 1");
+            match &err {
+                CoreError::Env {
+                    env_index,
+                    env_step,
+                    during,
+                    env,
+                    ..
+                } => {
+                    assert_eq!((*env_index, *env_step, *during), (1, 3, "step"));
+                    assert_eq!(env, "counter/b");
+                }
+                other => panic!("unexpected error {other}"),
+            }
+            let msg = err.to_string();
+            assert!(
+                msg.contains("env 1") && msg.contains("step 3") && msg.contains("action[0] is NaN"),
+                "{msg}"
             );
         }
     }

@@ -77,7 +77,7 @@ fn main() {
 /// and solver contact points per step, the number of resets and the observations' fingerprint.
 fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize, u64) {
     let mut obs = vec![0.0; env.spec().obs_dim];
-    env.reset(Some(0), &mut obs);
+    env.reset(Some(0), &mut obs).expect("reset");
     let mut rng = rand::rngs::StdRng::seed_from_u64(1);
     let obj = env.object_body();
     let (mut pairs, mut points, mut resets) = (0usize, 0usize, 0usize);
@@ -86,9 +86,9 @@ fn random_steps(env: &mut CatchEnv, n: usize) -> (f64, f64, f64, usize, u64) {
     for _ in 0..n {
         let a: Vec<f32> = (0..52).map(|_| rng.random_range(-1.0..1.0)).collect();
         let t = std::time::Instant::now();
-        let out = env.step(&a, &mut obs);
+        let out = env.step(&a, &mut obs).expect("step");
         if out.terminated || out.truncated {
-            env.reset(None, &mut obs);
+            env.reset(None, &mut obs).expect("reset");
             resets += 1;
         }
         elapsed += t.elapsed();
@@ -124,7 +124,7 @@ fn time_resets(env: &mut CatchEnv, n: usize) -> f64 {
     let mut obs = vec![0.0; env.spec().obs_dim];
     let t = std::time::Instant::now();
     for _ in 0..n {
-        env.reset(None, &mut obs);
+        env.reset(None, &mut obs).expect("reset");
     }
     t.elapsed().as_secs_f64() / n as f64 * 1e6
 }

@@ -37,11 +37,11 @@ fn main() {
                 )
                 .expect("build the catch env");
                 let mut obs = vec![0.0; env.spec().obs_dim];
-                env.reset(Some(1), &mut obs);
+                env.reset(Some(1), &mut obs).expect("reset");
                 let p0 = env.object_state().0;
                 let mut ended = None;
                 for k in 0..90 {
-                    let out = env.step(&[0.0; 52], &mut obs);
+                    let out = env.step(&[0.0; 52], &mut obs).expect("step");
                     if (out.terminated || out.truncated) && ended.is_none() {
                         ended = Some(k);
                     }

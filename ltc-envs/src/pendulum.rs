@@ -4,7 +4,8 @@
 use std::f64::consts::PI;
 
 use ltc_core::{
-    ConfigError, Env, EnvSpec, ObsGroup, SeedStream, StepInfo, StepOutcome, check_positive,
+    ConfigError, Env, EnvError, EnvSpec, ObsGroup, SeedStream, StepInfo, StepOutcome,
+    check_finite_action, check_positive,
 };
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -138,7 +139,7 @@ impl Env for Pendulum {
         &self.spec
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
         if let Some(s) = seed {
             self.rng = SeedStream::seed_from_u64(s);
         }
@@ -146,25 +147,33 @@ impl Env for Pendulum {
         let thdot = self.rng.random_range(-1.0..1.0);
         self.set_state(th, thdot);
         self.observe(obs);
+        Ok(())
     }
 
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
+    /// Errors: an action that is not one finite value.
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
         let c = &self.cfg;
         let [th, thdot] = self.state;
-        let raw = action.first().copied().unwrap_or(0.0);
-        let u = f64::from(if raw.is_nan() { 0.0 } else { raw }).clamp(-c.max_torque, c.max_torque);
+        let &[raw] = action else {
+            return Err(EnvError::new(format!(
+                "pendulum: action has {} values, expected 1",
+                action.len()
+            )));
+        };
+        check_finite_action(action).map_err(|e| EnvError::new(format!("pendulum: {e}")))?;
+        let u = f64::from(raw).clamp(-c.max_torque, c.max_torque);
         let cost = pendulum_cost(th, thdot, u);
         let accel = 3.0 * c.g / (2.0 * c.l) * th.sin() + 3.0 / (c.m * c.l * c.l) * u;
         let new_thdot = (thdot + accel * c.dt).clamp(-c.max_speed, c.max_speed);
         self.state = [th + new_thdot * c.dt, new_thdot];
         self.steps += 1;
         self.observe(obs);
-        StepOutcome {
+        Ok(StepOutcome {
             reward: -cost as f32,
             terminated: false,
             truncated: self.steps >= c.max_episode_steps,
             info: StepInfo::default(),
-        }
+        })
     }
 }
 
@@ -178,6 +187,21 @@ mod tests {
         assert!((angle_normalize(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
         assert!((angle_normalize(-3.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
         assert_eq!(angle_normalize(0.5), 0.5);
+    }
+
+    #[test]
+    fn a_non_finite_action_is_an_error_and_leaves_the_state() {
+        let mut env = Pendulum::new(PendulumConfig::default());
+        let mut obs = [0.0; 3];
+        env.reset(Some(1), &mut obs).expect("reset");
+        let before = env.state();
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let err = env.step(&[bad], &mut obs).expect_err("non-finite action");
+            assert!(err.message().contains("action[0]"), "{err}");
+        }
+        assert!(env.step(&[], &mut obs).is_err());
+        assert_eq!(env.state(), before);
+        assert!(env.step(&[0.5], &mut obs).is_ok());
     }
 
     #[test]

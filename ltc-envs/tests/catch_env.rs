@@ -66,7 +66,7 @@ fn random_actions_never_give_nan_or_panic() {
         let mut e = env(task, ti);
         let mut rng = rng_for(11, "soak", ti as u64);
         let mut obs = vec![0.0; OBS_DIM];
-        e.reset(Some(ti as u64), &mut obs);
+        e.reset(Some(ti as u64), &mut obs).expect("reset");
         let (mut episodes, mut act) = (0, vec![0.0f32; ACT_DIM]);
         for t in 0..steps {
             // Mostly uniform actions, sometimes saturated ones (full force and torque on both bases).
@@ -78,7 +78,7 @@ fn random_actions_never_give_nan_or_panic() {
                     rng.random_range(-1.0..1.0)
                 }
             });
-            let out = e.step(&act, &mut obs);
+            let out = e.step(&act, &mut obs).expect("step");
             assert!(
                 out.reward.is_finite(),
                 "{} step {t}: reward {}",
@@ -98,7 +98,7 @@ fn random_actions_never_give_nan_or_panic() {
             );
             if out.terminated || out.truncated {
                 episodes += 1;
-                e.reset(None, &mut obs);
+                e.reset(None, &mut obs).expect("reset");
             }
         }
         assert!(episodes > 0, "{}", task.id());
@@ -107,16 +107,16 @@ fn random_actions_never_give_nan_or_panic() {
 
 fn trajectory(e: &mut dyn Env, seed: u64, steps: usize) -> Vec<f32> {
     let mut obs = vec![0.0; e.spec().obs_dim];
-    e.reset(Some(seed), &mut obs);
+    e.reset(Some(seed), &mut obs).expect("reset");
     let mut rng = rng_for(seed, "actions", 0);
     let mut out = obs.clone();
     for _ in 0..steps {
         let a: Vec<f32> = (0..ACT_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let o = e.step(&a, &mut obs);
+        let o = e.step(&a, &mut obs).expect("step");
         out.extend_from_slice(&obs);
         out.push(o.reward);
         if o.terminated || o.truncated {
-            e.reset(None, &mut obs);
+            e.reset(None, &mut obs).expect("reset");
             out.extend_from_slice(&obs);
         }
     }
@@ -156,7 +156,7 @@ fn rollout(e: &mut dyn Env, first: Vec<f32>, actions_seed: u64, steps: usize) ->
     let mut rng = rng_for(actions_seed, "actions", 0);
     for _ in 0..steps {
         let a: Vec<f32> = (0..ACT_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
-        e.step(&a, &mut obs);
+        e.step(&a, &mut obs).expect("step");
         out.extend_from_slice(&obs);
     }
     out
@@ -170,13 +170,13 @@ fn an_automatic_reset_replays_whatever_the_history() {
     for task in [Task::Underarm, Task::Abreast, Task::Overarm] {
         let (mut a, mut b) = (env(task, 0), env(task, 0));
         let mut obs = vec![0.0; OBS_DIM];
-        a.reset(Some(5), &mut obs);
-        b.reset(Some(5), &mut obs);
+        a.reset(Some(5), &mut obs).expect("reset");
+        b.reset(Some(5), &mut obs).expect("reset");
         let history = rollout(&mut a, obs.clone(), 11, 60);
         assert!(history.iter().all(|x| x.is_finite()), "{}", task.id());
         let (mut oa, mut ob) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
-        a.reset(None, &mut oa);
-        b.reset(None, &mut ob);
+        a.reset(None, &mut oa).expect("reset");
+        b.reset(None, &mut ob).expect("reset");
         assert_eq!(
             rollout(&mut a, oa, 3, 20),
             rollout(&mut b, ob, 3, 20),
@@ -199,7 +199,7 @@ fn vec_env(parallel: bool) -> VecEnv {
 fn vec_env_is_the_same_sequential_and_on_two_threads() {
     let run = |parallel: bool| {
         let mut v = vec_env(parallel);
-        let mut trace = v.reset(5).to_vec();
+        let mut trace = v.reset(5).expect("reset").to_vec();
         let mut rng = rng_for(5, "actions", 0);
         let mut returns = Vec::new();
         for _ in 0..120 {
@@ -234,10 +234,10 @@ fn episodes_truncate_at_the_horizon_and_report_success_both_ways() {
     cfg.reset.z_min = Some(-1.0); // the object may lie on the ground; only the time limit ends the episode
     let mut e = env_cfg(&cfg, 0);
     let mut obs = vec![0.0; OBS_DIM];
-    e.reset(Some(1), &mut obs);
+    e.reset(Some(1), &mut obs).expect("reset");
     let mut ret = 0.0f64;
     for t in 0..100 {
-        let out = e.step(&[0.0; ACT_DIM], &mut obs);
+        let out = e.step(&[0.0; ACT_DIM], &mut obs).expect("step");
         ret += f64::from(out.reward);
         assert!(!out.terminated, "step {t}");
         assert_eq!(out.truncated, t == 99, "step {t}");

@@ -41,7 +41,7 @@ fn flight(env: &mut CatchEnv, start: Vector, v0: Vector, steps: usize) -> Vec<Ve
     let mut obs = vec![0.0; env.spec().obs_dim];
     (0..steps)
         .map(|_| {
-            env.step(&[0.0; 52], &mut obs);
+            env.step(&[0.0; 52], &mut obs).expect("step");
             env.object_state().0
         })
         .collect()
@@ -143,7 +143,7 @@ fn hand_mass(env: &CatchEnv, i: usize) -> f32 {
 fn base_force_actions_push_each_hand_along_world_axes() {
     let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
-    env.reset(Some(0), &mut obs);
+    env.reset(Some(0), &mut obs).expect("reset");
     let before = [0, 1].map(|i| {
         env.hands()[i]
             .base_pose(&env.world().bodies)
@@ -155,7 +155,7 @@ fn base_force_actions_push_each_hand_along_world_axes() {
     a[26 + 2] = -1.0; // hand 1: −z
     let steps = 6;
     for _ in 0..steps {
-        env.step(&a, &mut obs);
+        env.step(&a, &mut obs).expect("step");
     }
     let after = [0, 1].map(|i| {
         env.hands()[i]
@@ -184,7 +184,7 @@ fn base_force_actions_push_each_hand_along_world_axes() {
 fn base_torque_actions_turn_the_hand_about_world_axes() {
     let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
-    env.reset(Some(0), &mut obs);
+    env.reset(Some(0), &mut obs).expect("reset");
     let r0 = env.hands()[0]
         .base_pose(&env.world().bodies)
         .expect("pose")
@@ -192,7 +192,7 @@ fn base_torque_actions_turn_the_hand_about_world_axes() {
     let mut a = [0.0f32; 52];
     a[5] = 1.0; // hand 0: +z torque
     for _ in 0..6 {
-        env.step(&a, &mut obs);
+        env.step(&a, &mut obs).expect("step");
     }
     let r1 = env.hands()[0]
         .base_pose(&env.world().bodies)
@@ -209,13 +209,13 @@ fn base_torque_actions_turn_the_hand_about_world_axes() {
 fn joint_target_actions_map_to_each_actuator_range() {
     let mut env = default_env(Task::Underarm);
     let mut obs = vec![0.0; env.spec().obs_dim];
-    env.reset(Some(0), &mut obs);
+    env.reset(Some(0), &mut obs).expect("reset");
     let mut a = [0.0f32; 52];
     for k in 0..20 {
         a[6 + k] = 1.0;
         a[32 + k] = if k % 2 == 0 { -1.0 } else { 0.5 };
     }
-    env.step(&a, &mut obs);
+    env.step(&a, &mut obs).expect("step");
     for (i, hand) in env.hands().iter().enumerate() {
         for (k, (s, &t)) in hand
             .actuators()
@@ -237,7 +237,7 @@ fn joint_target_actions_map_to_each_actuator_range() {
     assert_eq!(&obs[372..398], &a[26..]);
     let mut big = [3.0f32; 52];
     big[0] = f32::NAN;
-    env.step(&big, &mut obs);
+    env.step(&big, &mut obs).expect("step");
     assert_eq!(obs[173], 0.0);
     assert!(
         obs[174..199].iter().all(|&x| x == 1.0),

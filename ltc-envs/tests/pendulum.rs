@@ -46,7 +46,7 @@ fn replays_gymnasium_golden_trajectory() {
         }
         let a = (2.0 * (0.1 * t as f64).sin()) as f32;
         assert!((f64::from(a) - row[4]).abs() < 1e-6, "action at t={t}");
-        let out = env.step(&[a], &mut obs);
+        let out = env.step(&[a], &mut obs).expect("step");
         assert!(
             (f64::from(out.reward) - row[5]).abs() < 1e-4,
             "t={t} reward {} vs {}",
@@ -72,11 +72,11 @@ fn reset_draws_gymnasium_ranges_and_is_seeded() {
     let mut env = Pendulum::new(PendulumConfig::default());
     let mut a = [0.0f32; 3];
     let mut b = [0.0f32; 3];
-    env.reset(Some(11), &mut a);
+    env.reset(Some(11), &mut a).expect("reset");
     let s = env.state();
-    env.reset(Some(11), &mut b);
+    env.reset(Some(11), &mut b).expect("reset");
     assert_eq!(a, b);
     assert!(s[0].abs() <= std::f64::consts::PI && s[1].abs() <= 1.0);
-    env.reset(None, &mut b);
+    env.reset(None, &mut b).expect("reset");
     assert_ne!(a, b, "an unseeded reset continues the stream");
 }

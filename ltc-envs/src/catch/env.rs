@@ -2,7 +2,7 @@
 //! the object, a ground plane at z = 0, and a goal pose (a marker only: no body, no collisions). 60 Hz control,
 //! `physics.substeps` physics steps per control step. Reset puts bodies back; the world is never rebuilt.
 
-use ltc_core::{Env, EnvSpec, SeedStream, StepInfo, StepOutcome};
+use ltc_core::{Env, EnvError, EnvSpec, SeedStream, StepInfo, StepOutcome};
 use rand::{RngExt, SeedableRng};
 use rapier3d::dynamics::{RigidBodyBuilder, RigidBodyHandle};
 use rapier3d::geometry::{
@@ -216,7 +216,8 @@ impl CatchEnv {
         env.set_object_colliders(nominal);
         env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
         let mut obs = vec![0.0; env.spec.obs_dim];
-        env.reset(Some(seed), &mut obs);
+        env.reset(Some(seed), &mut obs)
+            .map_err(|e| CatchError::Input(e.to_string()))?;
         Ok(env)
     }
 
@@ -442,7 +443,11 @@ impl Env for CatchEnv {
         &self.spec
     }
 
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+    fn variant(&self) -> Option<&str> {
+        Some(&self.object.source.name)
+    }
+
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
         if let Some(s) = seed {
             self.rng = SeedStream::seed_from_u64(s);
         }
@@ -450,9 +455,11 @@ impl Env for CatchEnv {
             tracing::error!(error = %e, "catch env: reset failed");
         }
         self.write_obs(obs, true);
+        Ok(())
     }
 
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
+        ltc_core::check_finite_action(action)?;
         let mut a = [0.0; ACT_DIM];
         for (dst, &src) in a.iter_mut().zip(action) {
             *dst = if src.is_finite() {
@@ -488,11 +495,11 @@ impl Env for CatchEnv {
         }
         self.episode_return += f64::from(terms.total);
         self.write_obs(obs, false);
-        StepOutcome {
+        Ok(StepOutcome {
             reward: terms.total,
             terminated: cause.is_some(),
             truncated: cause.is_none() && self.steps >= self.cfg.episode_length,
             info: self.info(&terms, cause.map_or(0, |c| c.code())),
-        }
+        })
     }
 }
