@@ -34,7 +34,10 @@ pub struct EpisodeRecord {
 impl EpisodeRecord {
     /// The final step's scalar `name`, if the environment reports it.
     pub fn scalar(&self, name: &str) -> Option<f64> {
-        self.scalars.iter().find(|(k, _)| *k == name).map(|&(_, v)| v)
+        self.scalars
+            .iter()
+            .find(|(k, _)| *k == name)
+            .map(|&(_, v)| v)
     }
 }
 
