@@ -7,8 +7,9 @@ pub mod ppo;
 mod registry;
 pub mod runner;
 
-pub use checkpoint::{load_json, load_module, save_json, save_module};
+pub use checkpoint::{load_json, save_json};
 pub use registry::{AlgoConfig, AlgoEntry, algo_entries, build_agent, estimator_entries};
 pub use runner::{
-    EvalResult, Progress, RunHooks, RunSettings, RunState, evaluate, load_run_state, train,
+    EvalResult, PhaseTimes, Progress, RunHooks, RunSettings, RunState, TrainOutcome, VariantEval,
+    collect_rollout, evaluate, load_run_state, resume_from, summarize, timed_update, train,
 };

@@ -1,7 +1,13 @@
 //! PPO on Pendulum-v1: save/load round trip, same-seed determinism, and learning on a small budget.
 
-use ltc_algos::{AlgoConfig, RunHooks, RunSettings, build_agent, evaluate, train};
-use ltc_core::{ActMode, Agent, MemoryRecorder, Value, VecEnv};
+use std::path::Path;
+
+use ltc_algos::{
+    AlgoConfig, RunHooks, RunSettings, RunState, build_agent, evaluate, resume_from, train,
+};
+use ltc_core::{
+    ActMode, Agent, CoreError, Env, EnvError, EnvSpec, MemoryRecorder, StepOutcome, Value, VecEnv,
+};
 use ltc_envs::EnvConfig;
 
 fn vec_env(n: usize) -> VecEnv {
@@ -61,7 +67,7 @@ fn train_rows(seed: u64, total: u64) -> (Vec<ltc_core::Record>, f64, Box<dyn Age
         hooks,
     )
     .expect("train");
-    (rec.rows, eval.return_mean, agent)
+    (rec.rows, eval.final_eval.return_mean, agent)
 }
 
 fn without_wall_clock(rows: &[ltc_core::Record]) -> Vec<Vec<(String, Value)>> {
@@ -163,4 +169,123 @@ fn ppo_improves_pendulum_on_two_of_three_seeds() {
         improved >= 2,
         "PPO should raise the evaluation return by more than 300 on 2 of 3 seeds: {report:?}"
     );
+}
+
+/// Pendulum that fails at its step `fail_at`.
+struct FailAt {
+    inner: Box<dyn Env>,
+    steps: u64,
+    fail_at: Option<u64>,
+}
+
+impl Env for FailAt {
+    fn spec(&self) -> &EnvSpec {
+        self.inner.spec()
+    }
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
+        self.inner.reset(seed, obs)
+    }
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
+        self.steps += 1;
+        if self.fail_at == Some(self.steps) {
+            return Err(EnvError::new("injected failure"));
+        }
+        self.inner.step(action, obs)
+    }
+}
+
+/// Four pendulums; env 2 fails at its step `fail_at`.
+fn failing_env(fail_at: Option<u64>) -> VecEnv {
+    let cfg = EnvConfig::default();
+    let envs = (0..4)
+        .map(|i| {
+            Box::new(FailAt {
+                inner: cfg.build(i, 4).expect("env"),
+                steps: 0,
+                fail_at: fail_at.filter(|_| i == 2),
+            }) as Box<dyn Env>
+        })
+        .collect();
+    VecEnv::new(envs, false).expect("vec env")
+}
+
+/// Trains PPO (4 envs × 64 steps per update) to `total` env steps from `state`, checkpointing every 512 steps into
+/// `ckpt`.
+fn train_to(
+    agent: &mut dyn Agent,
+    total: u64,
+    fail_at: Option<u64>,
+    state: RunState,
+    ckpt: Option<&Path>,
+) -> Result<(), CoreError> {
+    let mut rec = MemoryRecorder::default();
+    let hooks = RunHooks {
+        recorder: &mut rec,
+        checkpoint_dir: ckpt.map(Path::to_owned),
+        progress: &mut |_| {},
+    };
+    let mut s = settings(total);
+    s.checkpoint_every_steps = 512;
+    train(
+        agent,
+        &mut failing_env(fail_at),
+        &mut vec_env(2),
+        &s,
+        3,
+        state,
+        hooks,
+    )
+    .map(|_| ())
+}
+
+#[test]
+fn a_run_resumed_after_a_failure_continues_from_the_saved_weights() {
+    let ckpt = std::env::temp_dir().join(format!("ltc-ppo-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&ckpt);
+    let obs: Vec<f32> = (0..12).map(|i| ((i as f32) * 0.7).sin()).collect();
+    let spec = vec_env(1).spec().clone();
+    let new_agent = |seed| build_agent(&ppo(64, 16), &spec, 4, seed).expect("agent");
+    // Env 2 fails at its step 200 (env steps 796..800): after the updates at 256, 512 and 768, the checkpoint at 512.
+    let mut interrupted = new_agent(3);
+    let err = train_to(
+        interrupted.as_mut(),
+        2048,
+        Some(200),
+        RunState::default(),
+        Some(&ckpt),
+    )
+    .expect_err("the injected failure stops the run");
+    assert!(err.to_string().contains("env 2 (pendulum)"), "{err}");
+    // The same run stopped at 512 steps is the state the checkpoint must hold.
+    let mut reference = new_agent(3);
+    train_to(reference.as_mut(), 512, None, RunState::default(), None).expect("reference");
+    let mut resumed = new_agent(99);
+    let fresh_actions = resumed.act(&obs, ActMode::Deterministic).expect("act");
+    let state = resume_from(resumed.as_mut(), &ckpt)
+        .expect("resume")
+        .expect("a checkpoint");
+    assert_eq!((state.env_steps, state.updates), (512, 2));
+    let expected = reference.act(&obs, ActMode::Deterministic).expect("act");
+    let actions = resumed.act(&obs, ActMode::Deterministic).expect("act");
+    assert_eq!(
+        actions, expected,
+        "the resumed agent acts as the run did at its checkpoint"
+    );
+    assert_ne!(
+        actions, fresh_actions,
+        "loading replaced the new agent's weights"
+    );
+    // Continuing trains on from there to the budget; skipping the load would end elsewhere.
+    train_to(resumed.as_mut(), 2048, None, state.clone(), Some(&ckpt)).expect("resumed run");
+    let done = ltc_algos::load_run_state(&ckpt)
+        .expect("state")
+        .expect("final");
+    assert_eq!((done.env_steps, done.updates), (2048, 8));
+    let mut unloaded = new_agent(99);
+    train_to(unloaded.as_mut(), 2048, None, state, None).expect("run without loading");
+    assert_ne!(
+        resumed.act(&obs, ActMode::Deterministic).expect("act"),
+        unloaded.act(&obs, ActMode::Deterministic).expect("act")
+    );
+    let _ = std::fs::remove_dir_all(ckpt);
 }

@@ -58,4 +58,15 @@ pub trait Agent: Send {
 
     /// Loads what [`Agent::save`] wrote.
     fn load(&mut self, dir: &Path) -> CoreResult<()>;
+
+    /// Saves only what acting needs (weights, observation normaliser; no optimiser state) into folder `dir`: the
+    /// small policy a finished run keeps. The default saves everything.
+    fn save_policy(&self, dir: &Path) -> CoreResult<()> {
+        self.save(dir)
+    }
+
+    /// Loads what [`Agent::save_policy`] wrote, to act (not to continue training). The default is [`Agent::load`].
+    fn load_policy(&mut self, dir: &Path) -> CoreResult<()> {
+        self.load(dir)
+    }
 }

@@ -222,8 +222,12 @@ impl Agent for PpoAgent {
     }
 
     fn save(&self, dir: &Path) -> CoreResult<()> {
-        self.model.save(&dir.join("model.safetensors"))?;
         self.adam.save(&dir.join("optim.safetensors"))?;
+        self.save_policy(dir)
+    }
+
+    fn save_policy(&self, dir: &Path) -> CoreResult<()> {
+        self.model.save(&dir.join("model.safetensors"))?;
         let state = AgentState {
             obs_rms: self.obs_rms.clone(),
             lr: self.lr,
@@ -233,13 +237,24 @@ impl Agent for PpoAgent {
     }
 
     fn load(&mut self, dir: &Path) -> CoreResult<()> {
+        self.load_weights(dir, true)
+    }
+
+    fn load_policy(&mut self, dir: &Path) -> CoreResult<()> {
+        self.load_weights(dir, false)
+    }
+}
+
+impl PpoAgent {
+    /// Loads weights and normaliser from `dir`, and with `optimiser` the Adam moments where they were saved.
+    fn load_weights(&mut self, dir: &Path, optimiser: bool) -> CoreResult<()> {
         let mut model = self.model.clone();
         model.load(&dir.join("model.safetensors"))?;
         let mut adam = Adam::new(&model.group_lens());
         let optim = dir.join("optim.safetensors");
-        if optim.exists() {
+        if optimiser && optim.exists() {
             adam.load(&optim)?;
-        } else {
+        } else if optimiser {
             tracing::warn!(path = %optim.display(), "no optimiser state: Adam restarts from zero moments");
         }
         let state: AgentState = crate::checkpoint::load_json(&dir.join("agent.json"))?;

@@ -1,5 +1,13 @@
 //! The one training loop, shared by on- and off-policy agents: act, step, observe, update when ready, evaluate,
 //! record, checkpoint. Algorithms only implement [`Agent`].
+//!
+//! Periodic evaluations and checkpoints happen after the first update at or past each multiple of their interval.
+//! The final evaluation runs after the budget is spent (after the last update and any steps that followed it) and
+//! is the last row of the metrics, marked `eval_final`. An error (an env's, the agent's) stops the run at once:
+//! rows already recorded and the last periodic checkpoint stay as they were, nothing is written after it.
+
+mod eval;
+mod metrics;
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -7,11 +15,12 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use ltc_core::{
-    ActMode, Agent, CoreResult, Record, Recorder, Transition, Value, VecEnv, derive_seed,
-};
+use ltc_core::{ActMode, Agent, CoreResult, Recorder, Transition, VecEnv, derive_seed};
 
 use crate::checkpoint::{load_json, save_json};
+use eval::mean_std;
+pub use eval::{EvalResult, VariantEval, episode_quota, evaluate, summarize};
+use metrics::metrics_row;
 
 /// Loop settings, taken from `[train]` and `[eval]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,23 +56,13 @@ pub struct RunState {
     pub recent_success: VecDeque<bool>,
     /// Lengths of the last 100 training episodes.
     pub recent_lengths: VecDeque<usize>,
+    /// The statistics of the latest update (the final row repeats them, so every row has the same columns).
+    #[serde(default)]
+    pub last_stats: Vec<(String, f64)>,
     /// The final evaluation, once the run has finished (a finished run that is started again returns it instead
     /// of training on).
     #[serde(default)]
     pub final_eval: Option<EvalResult>,
-}
-
-/// The result of an evaluation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EvalResult {
-    /// Mean return.
-    pub return_mean: f64,
-    /// Standard deviation of the returns.
-    pub return_std: f64,
-    /// Fraction of successful episodes (where the task reports success).
-    pub success_rate: Option<f64>,
-    /// Episode returns in order of completion.
-    pub returns: Vec<f64>,
 }
 
 /// A progress snapshot, for progress bars.
@@ -79,6 +78,32 @@ pub struct Progress {
     pub env_steps_per_s: f64,
 }
 
+/// Seconds spent in each phase of the training loop in this process.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseTimes {
+    /// Stepping the environments ([`VecEnv::step`], automatic resets included).
+    pub env_s: f64,
+    /// Choosing actions and storing transitions ([`Agent::act`] and [`Agent::observe`]).
+    pub act_s: f64,
+    /// Updates ([`Agent::update`]).
+    pub update_s: f64,
+    /// Periodic evaluations.
+    pub eval_s: f64,
+    /// The whole loop (the phases above, recording and checkpoints), without the final evaluation.
+    pub loop_s: f64,
+}
+
+/// What [`train`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOutcome {
+    /// The final evaluation.
+    pub final_eval: EvalResult,
+    /// Time per phase in this process (zero for a run that had already finished).
+    pub times: PhaseTimes,
+    /// Environment steps taken in this process.
+    pub env_steps: u64,
+}
+
 /// Where the runner writes and how it reports.
 pub struct RunHooks<'a> {
     /// Receives one metrics row per log interval.
@@ -89,102 +114,11 @@ pub struct RunHooks<'a> {
     pub progress: &'a mut dyn FnMut(&Progress),
 }
 
-fn mean_std(x: &[f64]) -> (f64, f64) {
-    if x.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    (
-        m,
-        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt(),
-    )
-}
-
 fn push_window<T>(q: &mut VecDeque<T>, v: T) {
     if q.len() == 100 {
         q.pop_front();
     }
     q.push_back(v);
-}
-
-/// Runs `episodes` evaluation episodes on `env` (reset with a seed derived from `seed`) and returns their statistics.
-pub fn evaluate(
-    agent: &mut dyn Agent,
-    env: &mut VecEnv,
-    episodes: usize,
-    mode: ActMode,
-    seed: u64,
-) -> CoreResult<EvalResult> {
-    env.reset(derive_seed(seed, "eval", 0));
-    let mut returns = Vec::with_capacity(episodes);
-    let mut successes = Vec::new();
-    let budget = episodes.max(1) * env.spec().max_episode_steps * 2 + 10;
-    for _ in 0..budget {
-        if returns.len() >= episodes {
-            break;
-        }
-        let actions = agent.act(env.obs(), mode)?;
-        let step = env.step(&actions)?;
-        for ep in &step.episodes {
-            if returns.len() < episodes {
-                returns.push(ep.episode_return);
-                if let Some(s) = ep.success {
-                    successes.push(s);
-                }
-            }
-        }
-    }
-    let (return_mean, return_std) = mean_std(&returns);
-    let success_rate = (!successes.is_empty())
-        .then(|| successes.iter().filter(|&&s| s).count() as f64 / successes.len() as f64);
-    Ok(EvalResult {
-        return_mean,
-        return_std,
-        success_rate,
-        returns,
-    })
-}
-
-fn num(x: Option<f64>) -> Value {
-    match x {
-        Some(v) if v.is_finite() => Value::Float(v),
-        _ => Value::Empty,
-    }
-}
-
-fn metrics_row(
-    state: &RunState,
-    wall: f64,
-    sps: f64,
-    eval: Option<&EvalResult>,
-    stats: &[(&'static str, f64)],
-) -> Record {
-    let returns: Vec<f64> = state.recent_returns.iter().copied().collect();
-    let (rm, rs) = mean_std(&returns);
-    let lens: Vec<f64> = state.recent_lengths.iter().map(|&l| l as f64).collect();
-    let succ = (!state.recent_success.is_empty()).then(|| {
-        state.recent_success.iter().filter(|&&s| s).count() as f64
-            / state.recent_success.len() as f64
-    });
-    let mut row: Record = vec![
-        ("step".into(), Value::Int(state.env_steps as i64)),
-        ("wall_s".into(), Value::Float(wall)),
-        ("episodes".into(), Value::Int(state.episodes as i64)),
-        ("return_mean".into(), num(Some(rm))),
-        ("return_std".into(), num(Some(rs))),
-        ("episode_length".into(), num(Some(mean_std(&lens).0))),
-        ("success_rate".into(), num(succ)),
-        ("eval_return_mean".into(), num(eval.map(|e| e.return_mean))),
-        ("eval_return_std".into(), num(eval.map(|e| e.return_std))),
-        (
-            "eval_success_rate".into(),
-            num(eval.and_then(|e| e.success_rate)),
-        ),
-    ];
-    row.extend(stats.iter().map(|(k, v)| ((*k).to_string(), num(Some(*v)))));
-    row.push(("env_steps_per_s".into(), Value::Float(sps)));
-    row
 }
 
 const STATE_FILE: &str = "runner.json";
@@ -199,8 +133,163 @@ pub fn load_run_state(dir: &Path) -> CoreResult<Option<RunState>> {
     }
 }
 
+/// Loads `agent` and the runner state from checkpoint folder `dir` to continue a run; `None` (the agent untouched)
+/// when `dir` holds no checkpoint.
+pub fn resume_from(agent: &mut dyn Agent, dir: &Path) -> CoreResult<Option<RunState>> {
+    let Some(state) = load_run_state(dir)? else {
+        return Ok(None);
+    };
+    agent.load(dir)?;
+    Ok(Some(state))
+}
+
+/// Whether a multiple of `every` lies in `(prev, now]`.
 fn crossed(prev: u64, now: u64, every: u64) -> bool {
     every > 0 && now / every > prev / every
+}
+
+fn seconds_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// Steps `env` with the exploring policy, feeding `agent`, until the agent is ready to update or `state.env_steps`
+/// reaches `budget`. Adds the time spent to `times`.
+pub fn collect_rollout(
+    agent: &mut dyn Agent,
+    env: &mut VecEnv,
+    state: &mut RunState,
+    budget: u64,
+    times: &mut PhaseTimes,
+) -> CoreResult<()> {
+    let n = env.num_envs() as u64;
+    while state.env_steps < budget && !agent.ready() {
+        let t = Instant::now();
+        let obs = env.obs().to_vec();
+        let actions = agent.act(&obs, ActMode::Explore)?;
+        let t_env = Instant::now();
+        times.act_s += (t_env - t).as_secs_f64();
+        env.step(&actions)?;
+        times.env_s += seconds_since(t_env);
+        let t = Instant::now();
+        let step = env.last_step();
+        for ep in &step.episodes {
+            state.episodes += 1;
+            push_window(&mut state.recent_returns, ep.episode_return);
+            push_window(&mut state.recent_lengths, ep.length);
+            if let Some(s) = ep.success {
+                push_window(&mut state.recent_success, s);
+            }
+        }
+        agent.observe(&Transition {
+            obs: &obs,
+            actions: &actions,
+            rewards: &step.rewards,
+            terminated: &step.terminated,
+            truncated: &step.truncated,
+            final_obs: &step.final_obs,
+            next_obs: env.obs(),
+        })?;
+        state.env_steps += n;
+        times.act_s += seconds_since(t);
+    }
+    Ok(())
+}
+
+/// Runs one update, recording its statistics in `state` and its time in `times`.
+pub fn timed_update(
+    agent: &mut dyn Agent,
+    state: &mut RunState,
+    times: &mut PhaseTimes,
+) -> CoreResult<()> {
+    let t = Instant::now();
+    let stats = agent.update()?;
+    times.update_s += seconds_since(t);
+    state.updates += 1;
+    state.last_stats = stats.into_iter().map(|(k, v)| (k.to_owned(), v)).collect();
+    Ok(())
+}
+
+/// The loop's bookkeeping between updates.
+struct Clock {
+    start: Instant,
+    start_steps: u64,
+    last_row_step: u64,
+    last_update_step: u64,
+    times: PhaseTimes,
+}
+
+impl Clock {
+    fn wall(&self, state: &RunState) -> f64 {
+        state.wall_s + seconds_since(self.start)
+    }
+
+    fn steps_per_s(&self, state: &RunState) -> f64 {
+        (state.env_steps - self.start_steps) as f64 / seconds_since(self.start).max(1e-9)
+    }
+}
+
+/// What follows an update before the budget is spent: the periodic evaluation, the metrics row, the periodic
+/// checkpoint and the progress report.
+fn after_update(
+    agent: &mut dyn Agent,
+    eval_env: &mut VecEnv,
+    settings: &RunSettings,
+    seed: u64,
+    state: &RunState,
+    clock: &mut Clock,
+    hooks: &mut RunHooks<'_>,
+) -> CoreResult<()> {
+    let (prev, now) = (clock.last_update_step, state.env_steps);
+    clock.last_update_step = now;
+    let eval = if crossed(prev, now, settings.eval_every_steps) {
+        let t = Instant::now();
+        let e = evaluate(
+            agent,
+            eval_env,
+            settings.eval_episodes,
+            eval_mode(settings),
+            derive_seed(seed, "eval", now),
+        )?;
+        clock.times.eval_s += seconds_since(t);
+        Some(e)
+    } else {
+        None
+    };
+    let sps = clock.steps_per_s(state);
+    if eval.is_some() || now - clock.last_row_step >= settings.log_every_steps {
+        let row = metrics_row(
+            state,
+            clock.wall(state),
+            sps,
+            eval.as_ref(),
+            false,
+            &state.last_stats,
+        );
+        hooks.recorder.record(&row)?;
+        clock.last_row_step = now;
+    }
+    if let Some(dir) = &hooks.checkpoint_dir
+        && crossed(prev, now, settings.checkpoint_every_steps)
+    {
+        save_checkpoint(agent, dir, state, clock.wall(state))?;
+    }
+    let return_mean = (!state.recent_returns.is_empty())
+        .then(|| mean_std(&state.recent_returns.iter().copied().collect::<Vec<_>>()).0);
+    (hooks.progress)(&Progress {
+        env_steps: now,
+        total_env_steps: settings.total_env_steps,
+        return_mean,
+        env_steps_per_s: sps,
+    });
+    Ok(())
+}
+
+fn eval_mode(settings: &RunSettings) -> ActMode {
+    if settings.eval_deterministic {
+        ActMode::Deterministic
+    } else {
+        ActMode::Explore
+    }
 }
 
 /// Trains `agent` on `env` until `settings.total_env_steps`, starting from `state` (a fresh [`RunState`] or one
@@ -212,113 +301,86 @@ pub fn train(
     settings: &RunSettings,
     seed: u64,
     mut state: RunState,
-    hooks: RunHooks<'_>,
-) -> CoreResult<EvalResult> {
+    mut hooks: RunHooks<'_>,
+) -> CoreResult<TrainOutcome> {
     if state.env_steps >= settings.total_env_steps
         && let Some(done) = state.final_eval.clone()
     {
-        return Ok(done);
+        return Ok(TrainOutcome {
+            final_eval: done,
+            times: PhaseTimes::default(),
+            env_steps: 0,
+        });
     }
     state.final_eval = None;
-    let start = Instant::now();
-    let start_steps = state.env_steps;
-    let mode = if settings.eval_deterministic {
-        ActMode::Deterministic
-    } else {
-        ActMode::Explore
+    let mut clock = Clock {
+        start: Instant::now(),
+        start_steps: state.env_steps,
+        last_row_step: state.env_steps,
+        last_update_step: state.env_steps,
+        times: PhaseTimes::default(),
     };
-    env.reset(derive_seed(seed, "train", state.env_steps));
-    let n = env.num_envs() as u64;
-    let mut last_row_step = state.env_steps;
-    let mut final_eval = None;
+    env.reset(derive_seed(seed, "train", state.env_steps))?;
     while state.env_steps < settings.total_env_steps {
-        let obs = env.obs().to_vec();
-        let actions = agent.act(&obs, ActMode::Explore)?;
-        env.step(&actions)?;
-        let step = env.last_step();
-        for ep in &step.episodes {
-            state.episodes += 1;
-            push_window(&mut state.recent_returns, ep.episode_return);
-            push_window(&mut state.recent_lengths, ep.length);
-            if let Some(s) = ep.success {
-                push_window(&mut state.recent_success, s);
-            }
-        }
-        let t = Transition {
-            obs: &obs,
-            actions: &actions,
-            rewards: &step.rewards,
-            terminated: &step.terminated,
-            truncated: &step.truncated,
-            final_obs: &step.final_obs,
-            next_obs: env.obs(),
-        };
-        agent.observe(&t)?;
-        let prev = state.env_steps;
-        state.env_steps += n;
+        collect_rollout(
+            agent,
+            env,
+            &mut state,
+            settings.total_env_steps,
+            &mut clock.times,
+        )?;
         if !agent.ready() {
-            continue;
+            break;
         }
-        let stats = agent.update()?;
-        state.updates += 1;
-        let done = state.env_steps >= settings.total_env_steps;
-        let eval = if done || crossed(prev, state.env_steps, settings.eval_every_steps) {
-            Some(evaluate(
-                agent,
-                eval_env,
-                settings.eval_episodes,
-                mode,
-                derive_seed(seed, "eval", state.env_steps),
-            )?)
-        } else {
-            None
-        };
-        let wall = state.wall_s + start.elapsed().as_secs_f64();
-        let sps = (state.env_steps - start_steps) as f64 / start.elapsed().as_secs_f64().max(1e-9);
-        if eval.is_some() || state.env_steps - last_row_step >= settings.log_every_steps {
-            hooks
-                .recorder
-                .record(&metrics_row(&state, wall, sps, eval.as_ref(), &stats))?;
-            last_row_step = state.env_steps;
-        }
-        if let Some(dir) = &hooks.checkpoint_dir
-            && crossed(prev, state.env_steps, settings.checkpoint_every_steps)
-        {
-            save_checkpoint(agent, dir, &state, wall)?;
-        }
-        let rm = (!state.recent_returns.is_empty())
-            .then(|| mean_std(state.recent_returns.make_contiguous()).0);
-        (hooks.progress)(&Progress {
-            env_steps: state.env_steps,
-            total_env_steps: settings.total_env_steps,
-            return_mean: rm,
-            env_steps_per_s: sps,
-        });
-        if eval.is_some() {
-            final_eval = eval;
+        timed_update(agent, &mut state, &mut clock.times)?;
+        if state.env_steps < settings.total_env_steps {
+            after_update(
+                agent, eval_env, settings, seed, &state, &mut clock, &mut hooks,
+            )?;
         }
     }
-    let final_eval = match final_eval {
-        Some(e) => e,
-        None => evaluate(
-            agent,
-            eval_env,
-            settings.eval_episodes,
-            mode,
-            derive_seed(seed, "eval", state.env_steps),
-        )?,
-    };
-    // The finished run is checkpointed with its final evaluation, so starting it again changes nothing.
+    clock.times.loop_s = seconds_since(clock.start);
+    finish(agent, eval_env, settings, seed, state, &clock, &mut hooks)
+}
+
+/// The final evaluation, its metrics row and the final checkpoint (with the evaluation, so starting the finished
+/// run again changes nothing).
+fn finish(
+    agent: &mut dyn Agent,
+    eval_env: &mut VecEnv,
+    settings: &RunSettings,
+    seed: u64,
+    mut state: RunState,
+    clock: &Clock,
+    hooks: &mut RunHooks<'_>,
+) -> CoreResult<TrainOutcome> {
+    let sps = clock.steps_per_s(&state);
+    let final_eval = evaluate(
+        agent,
+        eval_env,
+        settings.eval_episodes,
+        eval_mode(settings),
+        derive_seed(seed, "eval", state.env_steps),
+    )?;
+    let wall = clock.wall(&state);
+    let row = metrics_row(
+        &state,
+        wall,
+        sps,
+        Some(&final_eval),
+        true,
+        &state.last_stats,
+    );
+    hooks.recorder.record(&row)?;
     if let Some(dir) = &hooks.checkpoint_dir {
         state.final_eval = Some(final_eval.clone());
-        save_checkpoint(
-            agent,
-            dir,
-            &state,
-            state.wall_s + start.elapsed().as_secs_f64(),
-        )?;
+        save_checkpoint(agent, dir, &state, wall)?;
     }
-    Ok(final_eval)
+    Ok(TrainOutcome {
+        final_eval,
+        times: clock.times,
+        env_steps: state.env_steps - clock.start_steps,
+    })
 }
 
 fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64) -> CoreResult<()> {
@@ -329,3 +391,6 @@ fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64)
     };
     save_json(&dir.join(STATE_FILE), &saved)
 }
+
+#[cfg(test)]
+mod tests;
