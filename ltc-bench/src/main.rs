@@ -2,7 +2,9 @@
 //! and runs benchmarks. Exit codes: 0 success, 2 invalid input (config, flags, files), 1 failure while running.
 
 mod bench;
+mod cmd_bench_train;
 mod cmd_catch;
+mod cmd_eval;
 mod cmd_hand;
 mod cmd_objects;
 mod cmd_render;
@@ -46,6 +48,8 @@ enum Command {
     },
     /// List the environments, algorithms and advantage estimators.
     List,
+    /// Evaluate a finished run's policy or a reference policy (zero, random); prints one JSON line.
+    Eval(cmd_eval::EvalArgs),
     /// Benchmarks; each prints one JSON line per case.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -69,6 +73,8 @@ enum BenchCommand {
     Env(cmd_catch::BenchEnvArgs),
     /// Shadow-style hand control steps per second (one hand; two hands and a box), optionally beside MuJoCo.
     Hand(cmd_hand::BenchHandArgs),
+    /// End-to-end PPO training env steps per second on one task, with the time shares of env, acting and update.
+    Train(cmd_bench_train::BenchTrainArgs),
 }
 
 fn list() -> anyhow::Result<()> {
@@ -99,10 +105,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::List => list(),
+        Command::Eval(a) => cmd_eval::run_eval(&a),
         Command::Bench(BenchCommand::PpoPendulum(a)) => bench::ppo_pendulum(&a),
         Command::Bench(BenchCommand::Nn(a)) => bench::nn(&a),
         Command::Bench(BenchCommand::Env(a)) => cmd_catch::run_bench_env(&a),
         Command::Bench(BenchCommand::Hand(a)) => cmd_hand::run_bench_hand(&a),
+        Command::Bench(BenchCommand::Train(a)) => cmd_bench_train::run_bench_train(&a),
         Command::HandFk(a) => cmd_hand::run_hand_fk(&a),
         Command::Describe(a) => cmd_catch::run_describe(&a),
         Command::Render(a) => cmd_render::run_render(&a),

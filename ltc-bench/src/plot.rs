@@ -24,21 +24,25 @@ pub struct Series {
     pub label: String,
     /// Training return points.
     pub train: Vec<(f64, f64)>,
-    /// Evaluation return points.
+    /// Evaluation return points (the final evaluation included).
     pub eval: Vec<(f64, f64)>,
+    /// The final evaluation's point (the row marked `eval_final`).
+    pub final_eval: Option<(f64, f64)>,
 }
 
-/// Reads `step`, `return_mean` and `eval_return_mean` from a metrics CSV.
+/// Reads `step`, `return_mean`, `eval_return_mean` and `eval_final` from a metrics CSV.
 pub fn read_series(csv_path: &Path, label: &str) -> Result<Series> {
     let mut rd = csv::Reader::from_path(csv_path)
         .with_context(|| format!("reading {}", csv_path.display()))?;
     let h = rd.headers()?.clone();
     let col = |n: &str| h.iter().position(|x| x == n);
     let (s, r, e) = (col("step"), col("return_mean"), col("eval_return_mean"));
+    let f = col("eval_final");
     let mut out = Series {
         label: label.to_owned(),
         train: Vec::new(),
         eval: Vec::new(),
+        final_eval: None,
     };
     for rec in rd.records() {
         let rec = rec?;
@@ -52,6 +56,9 @@ pub fn read_series(csv_path: &Path, label: &str) -> Result<Series> {
             }
             if let Some(v) = get(e) {
                 out.eval.push((step, v));
+                if get(f) == Some(1.0) {
+                    out.final_eval = Some((step, v));
+                }
             }
         }
     }
@@ -112,6 +119,14 @@ pub fn learning_curve(series: &[Series], title: &str, out: &Path) -> Result<()> 
                 )?
                 .label(format!("{} (eval, deterministic)", s.label))
                 .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+            chart
+                .draw_series(
+                    s.final_eval
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 8, c.stroke_width(2))),
+                )?
+                .label(format!("{} (final eval)", s.label))
+                .legend(move |(x, y)| Circle::new((x + 9, y), 6, c.stroke_width(2)));
         }
         chart
             .configure_series_labels()

@@ -1,5 +1,6 @@
 //! `ltc-bench run`: one training run per seed, each in `<out>/<experiment>/seed_<seed>/` with the resolved config,
-//! `metrics.csv`, `manifest.json`, `learning_curve.png` and a checkpoint to resume from.
+//! `metrics.csv`, `manifest.json`, `learning_curve.png`, a checkpoint to resume from (`checkpoint/`, git-ignored) and
+//! the final policy (`policy/`: weights and observation normaliser, what `ltc-bench eval <RUN_DIR>` loads).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -7,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use ltc_algos::{RunHooks, RunSettings, RunState, build_agent, load_run_state, train};
+use ltc_algos::{RunHooks, RunSettings, RunState, build_agent, resume_from, train};
 use ltc_core::{CsvRecorder, VecEnv, write_atomic};
 
 use crate::config::{self, ExperimentConfig, InputError};
@@ -28,6 +29,9 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
 }
+
+/// The folder of a run that holds its final policy.
+pub const POLICY_DIR: &str = "policy";
 
 /// Builds `count` environments from the config.
 pub fn make_vec_env(cfg: &ExperimentConfig, count: usize) -> Result<VecEnv> {
@@ -70,7 +74,7 @@ pub fn run_one(
     let ckpt = dir.join("checkpoint");
     let metrics = dir.join("metrics.csv");
     let resumed = if cfg.train.resume {
-        load_run_state(&ckpt)?
+        resume_from(agent.as_mut(), &ckpt)?
     } else {
         None
     };
@@ -88,7 +92,6 @@ pub fn run_one(
     )?;
     let (state, mut recorder) = match resumed {
         Some(state) => {
-            agent.load(&ckpt)?;
             tracing::info!(step = state.env_steps, dir = %dir.display(), "resuming from checkpoint");
             let rec = CsvRecorder::resume(&metrics, "step", state.env_steps as f64)?;
             (state, rec)
@@ -142,8 +145,10 @@ pub fn run_one(
         seed,
         state,
         hooks,
-    )?;
+    )?
+    .final_eval;
     pb.finish_and_clear();
+    agent.save_policy(&dir.join(POLICY_DIR))?;
     m.end_utc = manifest::now_utc();
     m.wall_s = t0.elapsed().as_secs_f64();
     m.env_steps = cfg.train.total_env_steps.max(m.env_steps);

@@ -1,0 +1,250 @@
+//! `ltc-bench eval`: evaluates a finished run's policy (`<RUN_DIR>/policy/`, on the env rebuilt from its
+//! `config.resolved.toml`) or a reference policy (`--policy zero|random --task T`, the floors of every learning
+//! curve), deterministically, and prints one JSON line.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use ltc_algos::{EvalResult, build_agent, evaluate};
+use ltc_core::{
+    ActMode, Agent, CoreError, CoreResult, SeedStream, Transition, UpdateStats, rng_for,
+};
+use ltc_envs::objects::SplitSelection;
+use rand::RngExt;
+use serde_json::json;
+
+use crate::config::{self, ExperimentConfig, InputError};
+use crate::run::{POLICY_DIR, make_vec_env};
+
+/// A reference policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PolicyKind {
+    /// Every action value 0.
+    Zero,
+    /// Uniform in the action bounds.
+    Random,
+}
+
+/// Which objects to evaluate on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SplitArg {
+    /// The training objects.
+    Train,
+    /// The held-out objects.
+    Test,
+}
+
+/// `ltc-bench eval <RUN_DIR> | --policy zero|random --task T`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A finished run's folder (holding `config.resolved.toml` and `policy/`).
+    #[arg(required_unless_present = "policy", conflicts_with_all = ["policy", "task"])]
+    pub run_dir: Option<PathBuf>,
+    /// Evaluate a reference policy instead of a run.
+    #[arg(long, value_enum, requires = "task")]
+    pub policy: Option<PolicyKind>,
+    /// The task (env id) of a reference policy; `ltc-bench list` shows the allowed values.
+    #[arg(long, requires = "policy")]
+    pub task: Option<String>,
+    /// Episodes in total (split over the envs, each env a fixed number).
+    #[arg(long, default_value_t = 20)]
+    pub episodes: usize,
+    /// Evaluate on this object split (catch tasks; overrides `env.objects.split`).
+    #[arg(long, value_enum)]
+    pub split: Option<SplitArg>,
+    /// Evaluate on this object alone (catch tasks; overrides `env.objects.only`).
+    #[arg(long)]
+    pub object: Option<String>,
+    /// Parallel evaluation envs (default: the run's `eval.num_envs`, at most `--episodes`).
+    #[arg(long)]
+    pub envs: Option<usize>,
+    /// Seed of the evaluation episodes (and of the random policy).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// A policy that does not learn: zero or uniformly random actions.
+struct Reference {
+    kind: PolicyKind,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    rng: SeedStream,
+}
+
+impl Agent for Reference {
+    fn name(&self) -> &str {
+        match self.kind {
+            PolicyKind::Zero => "zero",
+            PolicyKind::Random => "random",
+        }
+    }
+    fn act(&mut self, obs: &[f32], _mode: ActMode) -> CoreResult<Vec<f32>> {
+        let rows = obs.len() / self.low.len().max(1);
+        let mut out = Vec::with_capacity(rows * self.low.len());
+        for _ in 0..rows {
+            for (&l, &h) in self.low.iter().zip(&self.high) {
+                out.push(match self.kind {
+                    PolicyKind::Zero => 0.0,
+                    PolicyKind::Random => self.rng.random_range(l..=h),
+                });
+            }
+        }
+        Ok(out)
+    }
+    fn observe(&mut self, _: &Transition<'_>) -> CoreResult<()> {
+        Ok(())
+    }
+    fn ready(&self) -> bool {
+        false
+    }
+    fn update(&mut self) -> CoreResult<UpdateStats> {
+        Err(CoreError::Agent("a reference policy does not learn".into()))
+    }
+    fn save(&self, _: &Path) -> CoreResult<()> {
+        Err(CoreError::Agent(
+            "a reference policy has nothing to save".into(),
+        ))
+    }
+    fn load(&mut self, _: &Path) -> CoreResult<()> {
+        Err(CoreError::Agent(
+            "a reference policy has nothing to load".into(),
+        ))
+    }
+}
+
+/// The run's resolved config with `--split` / `--object` applied.
+fn run_config(dir: &Path, args: &EvalArgs) -> Result<ExperimentConfig> {
+    if !dir.is_dir() {
+        return Err(InputError::new(dir.display().to_string(), "no such run folder").into());
+    }
+    let mut sets = Vec::new();
+    if let Some(s) = args.split {
+        sets.push(format!("env.objects.split={:?}", split_name(s)));
+    }
+    if let Some(o) = &args.object {
+        sets.push(format!("env.objects.only=[{o:?}]"));
+    }
+    Ok(config::load(&dir.join("config.resolved.toml"), &sets)?)
+}
+
+fn split_name(s: SplitArg) -> &'static str {
+    match s {
+        SplitArg::Train => "train",
+        SplitArg::Test => "test",
+    }
+}
+
+/// The default experiment on `task`, with `--split` / `--object` applied.
+fn task_config(task: &str, args: &EvalArgs) -> Result<ExperimentConfig> {
+    let mut cfg = ExperimentConfig::default();
+    cfg.env.id = task.to_owned();
+    if let Some(s) = args.split {
+        cfg.env.objects.split = match s {
+            SplitArg::Train => SplitSelection::Train,
+            SplitArg::Test => SplitSelection::Test,
+        };
+    }
+    if let Some(o) = &args.object {
+        cfg.env.objects.only = vec![o.clone()];
+    }
+    cfg.env
+        .validate()
+        .map_err(|e| InputError::new("--task/--split/--object", e.to_string()))?;
+    Ok(cfg)
+}
+
+/// The JSON line of an evaluation.
+fn report(
+    e: &EvalResult,
+    args: &EvalArgs,
+    cfg: &ExperimentConfig,
+    envs: usize,
+) -> serde_json::Value {
+    let per_object: Vec<_> = e
+        .per_variant
+        .iter()
+        .map(|v| {
+            json!({"object": v.variant, "episodes": v.episodes, "success_rate": v.success_rate,
+                "return_mean": v.return_mean, "goal_dist_mean": v.goal_dist_mean})
+        })
+        .collect();
+    let finite = |x: f64| x.is_finite().then_some(x);
+    let policy = match (&args.run_dir, args.policy) {
+        (Some(d), _) => d.join(POLICY_DIR).display().to_string(),
+        (None, Some(k)) => format!("{k:?}").to_lowercase(),
+        (None, None) => String::new(),
+    };
+    json!({
+        "policy": policy, "task": cfg.env.id, "split": args.split.map(split_name), "object": args.object,
+        "episodes": e.returns.len(), "envs": envs, "seed": args.seed, "deterministic": true,
+        "success_rate": e.success_return_rate.or(e.success_rate),
+        "success_distance_rate": e.success_distance_rate,
+        "return_mean": finite(e.return_mean), "return_std": finite(e.return_std),
+        "goal_dist_mean": e.goal_dist_mean, "episode_length_mean": finite(e.episode_length_mean),
+        "reset_causes": e.reset_causes, "per_object": per_object,
+    })
+}
+
+/// `ltc-bench eval`.
+pub fn run_eval(args: &EvalArgs) -> Result<()> {
+    if args.episodes == 0 {
+        return Err(InputError::new("--episodes", "must be at least 1").into());
+    }
+    let cfg = match (&args.run_dir, &args.task) {
+        (Some(dir), _) => run_config(dir, args)?,
+        (None, Some(task)) => task_config(task, args)?,
+        (None, None) => {
+            return Err(InputError::new("eval", "give RUN_DIR or --policy and --task").into());
+        }
+    };
+    if cfg.env.id == "pendulum" && (args.split.is_some() || args.object.is_some()) {
+        return Err(InputError::new(
+            "--split/--object",
+            "apply to the catch tasks only; this env is pendulum",
+        )
+        .into());
+    }
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.train.threads)
+        .build_global();
+    let envs = args
+        .envs
+        .unwrap_or(cfg.eval.num_envs)
+        .clamp(1, args.episodes);
+    let mut env = make_vec_env(&cfg, envs)?;
+    let mut agent: Box<dyn Agent> = match &args.run_dir {
+        Some(dir) => {
+            let mut a = build_agent(&cfg.algo, env.spec(), envs, args.seed)
+                .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
+            let policy = dir.join(POLICY_DIR);
+            if !policy.is_dir() {
+                return Err(InputError::new(
+                    policy.display().to_string(),
+                    "no policy folder (a run writes it when it finishes)",
+                )
+                .into());
+            }
+            a.load_policy(&policy)
+                .with_context(|| format!("loading {}", policy.display()))?;
+            a
+        }
+        None => Box::new(Reference {
+            kind: args.policy.unwrap_or(PolicyKind::Zero),
+            low: env.spec().act_low.clone(),
+            high: env.spec().act_high.clone(),
+            rng: rng_for(args.seed, "reference-policy", 0),
+        }),
+    };
+    let e = evaluate(
+        agent.as_mut(),
+        &mut env,
+        args.episodes,
+        ActMode::Deterministic,
+        args.seed,
+    )?;
+    let line = serde_json::to_string(&report(&e, args, &cfg, envs))?;
+    use std::io::Write;
+    writeln!(std::io::stdout().lock(), "{line}")?;
+    Ok(())
+}

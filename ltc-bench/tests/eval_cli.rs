@@ -1,0 +1,234 @@
+//! `ltc-bench eval` (a finished run without its checkpoint, the reference policies, bad input) and `ltc-bench
+//! bench train`, end to end; and the final evaluation as the last row of `metrics.csv`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ltc-bench"))
+        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .env("RUST_LOG", "warn")
+        .args(args)
+        .output()
+        .expect("run ltc-bench")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ltc-eval-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn json_line(o: &Output) -> serde_json::Value {
+    assert_eq!(o.status.code(), Some(0), "{}", text(o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 1, "one JSON line: {out}");
+    serde_json::from_str(lines[0]).expect("JSON")
+}
+
+/// A smoke run (Pendulum, 2 envs × 256 steps per update) with a budget of `total` steps; returns its folder.
+fn smoke_run(name: &str, total: u64) -> PathBuf {
+    let out = tmp(name);
+    let o = run(&[
+        "run",
+        "configs/smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+        "--set",
+        &format!("train.total_env_steps={total}"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    out.join("smoke/seed_0")
+}
+
+fn last_row(metrics: &Path) -> Vec<(String, String)> {
+    let mut rd = csv::Reader::from_path(metrics).expect("metrics.csv");
+    let h: Vec<String> = rd
+        .headers()
+        .expect("header")
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let last = rd.records().last().expect("a row").expect("row");
+    h.into_iter().zip(last.iter().map(str::to_owned)).collect()
+}
+
+fn cell<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
+    &row.iter()
+        .find(|(k, _)| k == name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .1
+}
+
+#[test]
+fn a_finished_run_evaluates_without_its_checkpoint() {
+    // 1800 steps: updates at 512, 1024 and 1536, then 264 more steps; the final evaluation follows them.
+    let dir = smoke_run("run", 1800);
+    let row = last_row(&dir.join("metrics.csv"));
+    assert_eq!(
+        (cell(&row, "step"), cell(&row, "eval_final")),
+        ("1800", "1")
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).expect("manifest"))
+            .expect("json");
+    let final_eval: f64 = cell(&row, "eval_return_mean").parse().expect("final eval");
+    assert_eq!(
+        manifest["final_eval_return_mean"].as_f64(),
+        Some(final_eval)
+    );
+    assert_eq!(
+        cell(&row, "eval_success_return"),
+        "",
+        "pendulum reports no success: blank, not 0"
+    );
+    assert!(
+        dir.join("policy/model.safetensors").exists() && dir.join("policy/agent.json").exists()
+    );
+    assert!(
+        !dir.join("policy/optim.safetensors").exists(),
+        "the policy holds no optimiser state"
+    );
+    std::fs::remove_dir_all(dir.join("checkpoint")).expect("remove checkpoint");
+    let d = dir.to_str().expect("path");
+    let a = json_line(&run(&["eval", d, "--episodes", "4"]));
+    assert_eq!(a["episodes"], 4);
+    assert!(a["return_mean"].as_f64().is_some_and(f64::is_finite), "{a}");
+    assert!(
+        a["success_rate"].is_null() && a["goal_dist_mean"].is_null(),
+        "{a}"
+    );
+    assert_eq!(a["episode_length_mean"], 200.0);
+    assert_eq!(a["per_object"], serde_json::json!([]));
+    assert_eq!(
+        a,
+        json_line(&run(&["eval", d, "--episodes", "4"])),
+        "deterministic"
+    );
+    let zero = json_line(&run(&[
+        "eval",
+        "--policy",
+        "zero",
+        "--task",
+        "pendulum",
+        "--episodes",
+        "4",
+    ]));
+    assert_ne!(
+        a["return_mean"], zero["return_mean"],
+        "the trained policy is not the zero policy"
+    );
+    for bad in [
+        vec!["eval", "/nonexistent/run", "--episodes", "2"],
+        vec!["eval", d, "--split", "test"],
+        vec!["eval", d, "--episodes", "0"],
+        vec!["eval", "--policy", "zero", "--task", "cartpole"],
+        vec![
+            "eval", "--policy", "zero", "--task", "underarm", "--object", "anvil",
+        ],
+        vec![
+            "eval",
+            "--policy",
+            "zero",
+            "--task",
+            "underarm",
+            "--split",
+            "validation",
+        ],
+        vec!["eval", "--policy", "zero"],
+    ] {
+        let o = run(&bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", text(&o));
+    }
+    let _ = std::fs::remove_dir_all(dir.join("../.."));
+}
+
+#[test]
+fn reference_policies_give_the_floors() {
+    let zero = json_line(&run(&[
+        "eval",
+        "--policy",
+        "zero",
+        "--task",
+        "pendulum",
+        "--episodes",
+        "3",
+    ]));
+    let random = json_line(&run(&[
+        "eval",
+        "--policy",
+        "random",
+        "--task",
+        "pendulum",
+        "--episodes",
+        "3",
+    ]));
+    assert_eq!(zero["episodes"], 3);
+    assert_ne!(zero["return_mean"], random["return_mean"]);
+    let catch = json_line(&run(&[
+        "eval",
+        "--policy",
+        "zero",
+        "--task",
+        "underarm",
+        "--object",
+        "apple",
+        "--episodes",
+        "1",
+    ]));
+    assert!(catch["success_rate"].as_f64().is_some(), "{catch}");
+    assert!(
+        catch["goal_dist_mean"].as_f64().is_some_and(|d| d > 0.0),
+        "{catch}"
+    );
+    assert_eq!(catch["per_object"][0]["object"], "apple");
+    assert_eq!(catch["per_object"][0]["episodes"], 1);
+}
+
+#[test]
+fn bench_train_reports_throughput_and_time_shares() {
+    let v = json_line(&run(&[
+        "bench",
+        "train",
+        "--task",
+        "pendulum",
+        "--seconds",
+        "0.05",
+        "--envs",
+        "4",
+        "--threads",
+        "1",
+        "--hidden",
+        "8",
+        "--num-steps",
+        "4",
+        "--epochs",
+        "1",
+        "--minibatches",
+        "1",
+    ]));
+    assert!(
+        v["env_steps_per_s"].as_f64().is_some_and(|s| s > 0.0),
+        "{v}"
+    );
+    assert!(v["updates"].as_u64().is_some_and(|u| u >= 1));
+    let shares: Vec<f64> = ["share_env", "share_act", "share_update"]
+        .iter()
+        .map(|k| v[k].as_f64().expect("share"))
+        .collect();
+    assert!(
+        shares.iter().all(|&s| s > 0.0) && shares.iter().sum::<f64>() <= 1.0,
+        "{v}"
+    );
+    let o = run(&["bench", "train", "--task", "nosuch", "--seconds", "0.05"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
