@@ -22,7 +22,7 @@ use crate::peer_mujoco::{Clock, MujocoPeer, process_cpu_seconds, random_rate};
 /// The `[env]` section of an experiment file (read and validated like `ltc-bench validate`; a file with only an
 /// `[env]` table is fine), with `objects.dir` resolved against the file's folder.
 pub fn load_env_config(path: &Path) -> Result<EnvConfig> {
-    let mut cfg = crate::config::load(path, &[])?.env;
+    let mut cfg = crate::config::load_sections(path, &[])?.env;
     cfg.objects
         .resolve_relative_to(path.parent().unwrap_or_else(|| Path::new(".")));
     cfg.validate().with_context(|| path.display().to_string())?;
@@ -34,11 +34,28 @@ fn parse_task(id: &str) -> Result<Task> {
         .ok_or_else(|| anyhow!("unknown task `{id}`; allowed: {}", Task::allowed_ids()))
 }
 
+/// clap's check of a task id: an unknown one is a usage error (exit 2) that lists the allowed ids.
+fn task_id_arg(id: &str) -> Result<String, String> {
+    parse_task(id)
+        .map(|_| id.to_owned())
+        .map_err(|e| e.to_string())
+}
+
+/// [`task_id_arg`], also accepting `all`.
+fn task_id_or_all_arg(id: &str) -> Result<String, String> {
+    if id == "all" {
+        Ok(id.to_owned())
+    } else {
+        task_id_arg(id)
+    }
+}
+
 /// `ltc-bench describe <TASK> [--config FILE]`.
 #[derive(Args, Debug, Clone)]
 pub struct DescribeArgs {
     /// Task id (`overarm`, `overarm2abreast`, `under2overarm`, `abreast`, `underarm`, `overarmout45`, `abreastin45`,
     /// `overarmrightleft45`).
+    #[arg(value_parser = task_id_arg)]
     pub task: String,
     /// Experiment config whose `[env.catch]` overrides are applied (default: the built-in defaults).
     #[arg(long)]
@@ -195,7 +212,7 @@ pub fn run_describe(args: &DescribeArgs) -> Result<()> {
 #[derive(Args, Debug, Clone)]
 pub struct BenchEnvArgs {
     /// Task id, or `all` for every task one after the other.
-    #[arg(long)]
+    #[arg(long, value_parser = task_id_or_all_arg)]
     pub task: String,
     /// Number of environments in the vector.
     #[arg(long, default_value_t = 1)]
@@ -215,12 +232,9 @@ pub struct BenchEnvArgs {
     /// the rate is the steady state a training run sees. The MuJoCo peer allocates its data before its clock too.
     #[arg(long, default_value_t = 100)]
     pub warmup_steps: u64,
-    /// Physics steps per control step (default: the config's, 1).
-    #[arg(long)]
-    pub substeps: Option<usize>,
-    /// rapier solver iterations per physics step (default: the config's, 2).
-    #[arg(long)]
-    pub solver_iters: Option<usize>,
+    /// Physics steps and solver iterations (default: the config's, 1 and 2).
+    #[command(flatten)]
+    pub step: crate::cmd_hand::StepFlags,
     /// Experiment config for `[env.catch]`, `[env.hand]`, `[env.objects]` (default: built-in defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -318,12 +332,9 @@ pub fn run_bench_env(args: &BenchEnvArgs) -> Result<()> {
         Some(p) => load_env_config(p)?,
         None => EnvConfig::default(),
     };
-    if let Some(s) = args.solver_iters {
-        base.catch.physics.num_solver_iterations = s;
-    }
-    if let Some(s) = args.substeps {
-        base.catch.physics.substeps = s;
-    }
+    let physics = &mut base.catch.physics;
+    args.step
+        .apply(&mut physics.substeps, &mut physics.num_solver_iterations);
     base.catch
         .validate()
         .context("--substeps / --solver-iters")?;

@@ -51,6 +51,29 @@ pub fn run_hand_fk(args: &HandFkArgs) -> Result<()> {
     Ok(())
 }
 
+/// The integration flags of `bench hand` and `bench env`; a flag left out keeps the scene's or the config's value.
+#[derive(Args, Debug, Clone, Default)]
+pub struct StepFlags {
+    /// Physics steps per 1/60 s control step (default: the config's; 1 for the hand scene and the catch tasks).
+    #[arg(long)]
+    pub substeps: Option<usize>,
+    /// rapier `num_solver_iterations` per physics step (default: the config's; hand scene 1, catch tasks 2).
+    #[arg(long)]
+    pub solver_iters: Option<usize>,
+}
+
+impl StepFlags {
+    /// Overwrites `substeps` and `solver_iterations` with the flags that are given.
+    pub fn apply(&self, substeps: &mut usize, solver_iterations: &mut usize) {
+        if let Some(s) = self.substeps {
+            *substeps = s;
+        }
+        if let Some(i) = self.solver_iters {
+            *solver_iterations = i;
+        }
+    }
+}
+
 /// `ltc-bench bench hand`: control steps per second of one hand and of two facing hands with a free box.
 #[derive(Args, Debug, Clone)]
 pub struct BenchHandArgs {
@@ -63,12 +86,9 @@ pub struct BenchHandArgs {
     /// Base of the hands: `fixed` (like the MuJoCo peer's mounted hands) or `free` (the catch tasks).
     #[arg(long, default_value = "fixed")]
     pub base: String,
-    /// Physics steps per 1/60 s control step.
-    #[arg(long)]
-    pub substeps: Option<usize>,
-    /// rapier `num_solver_iterations`.
-    #[arg(long)]
-    pub solver_iters: Option<usize>,
+    /// Physics steps and solver iterations (default: the hand scene's, 1 and 1).
+    #[command(flatten)]
+    pub step: StepFlags,
     /// rapier `num_internal_pgs_iterations`.
     #[arg(long)]
     pub pgs_iters: Option<usize>,
@@ -126,10 +146,10 @@ impl BenchHandArgs {
                 .into());
             }
         };
-        let d = SolverConfig::default();
+        let mut d = SolverConfig::default();
+        self.step
+            .apply(&mut d.substeps, &mut d.num_solver_iterations);
         let solver = SolverConfig {
-            substeps: self.substeps.unwrap_or(d.substeps),
-            num_solver_iterations: self.solver_iters.unwrap_or(d.num_solver_iterations),
             num_internal_pgs_iterations: self.pgs_iters.unwrap_or(d.num_internal_pgs_iterations),
             num_internal_stabilization_iterations: self
                 .stab_iters
@@ -263,4 +283,28 @@ fn run_mujoco(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StepFlags;
+
+    #[test]
+    fn step_flags_override_only_what_is_given() {
+        let (mut substeps, mut iters) = (1, 2);
+        StepFlags::default().apply(&mut substeps, &mut iters);
+        assert_eq!((substeps, iters), (1, 2));
+        let flags = StepFlags {
+            substeps: None,
+            solver_iters: Some(4),
+        };
+        flags.apply(&mut substeps, &mut iters);
+        assert_eq!((substeps, iters), (1, 4));
+        let flags = StepFlags {
+            substeps: Some(3),
+            solver_iters: None,
+        };
+        flags.apply(&mut substeps, &mut iters);
+        assert_eq!((substeps, iters), (3, 4));
+    }
 }

@@ -102,8 +102,50 @@ fn describe(err: serde_path_to_error::Error<toml::de::Error>) -> String {
     format!("key `{path}`: {msg}")
 }
 
-/// Reads, overrides and validates an experiment file. Nothing is written.
+/// The keys an experiment file must set itself (the struct has a default for each, but an experiment that leaves
+/// them out is not one anybody described). `algo` must be a table.
+pub const REQUIRED_KEYS: [&str; 6] = [
+    "experiment.name",
+    "experiment.seeds",
+    "train.total_env_steps",
+    "train.num_envs",
+    "eval.episodes",
+    "algo",
+];
+
+/// The keys of [`REQUIRED_KEYS`] that `table` lacks, in that order (`algo` counts as missing unless it is a table).
+pub fn missing_keys(table: &toml::Table) -> Vec<&'static str> {
+    REQUIRED_KEYS
+        .into_iter()
+        .filter(|key| {
+            let mut parts = key.split('.').peekable();
+            let mut cur = table;
+            while let Some(p) = parts.next() {
+                match (cur.get(p), parts.peek()) {
+                    (Some(toml::Value::Table(t)), Some(_)) => cur = t,
+                    (Some(toml::Value::Table(_)), None) => return false,
+                    (Some(_), None) => return *key == "algo",
+                    _ => return true,
+                }
+            }
+            true
+        })
+        .collect()
+}
+
+/// Reads, overrides and validates an experiment file; the keys of [`REQUIRED_KEYS`] must be present (after the
+/// `--set` overrides). Nothing is written.
 pub fn load(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError> {
+    load_table(path, sets, true)
+}
+
+/// Like [`load`] but without the presence check: for commands that read only some sections of a file (`bench env
+/// --config`, `describe --config`, `render` read `[env]`), where a file with only an `[env]` table is fine.
+pub fn load_sections(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError> {
+    load_table(path, sets, false)
+}
+
+fn load_table(path: &Path, sets: &[String], require: bool) -> Result<ExperimentConfig, InputError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
@@ -113,11 +155,44 @@ pub fn load(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError
     for s in sets {
         apply_set(&mut table, s).map_err(|e| InputError::new(&file, e.to_string()))?;
     }
+    let missing = if require {
+        missing_keys(&table)
+    } else {
+        Vec::new()
+    };
+    if !missing.is_empty() {
+        let list = missing
+            .iter()
+            .map(|k| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(InputError::new(
+            &file,
+            format!(
+                "missing required key(s) {list} (an experiment file sets {} and has an [algo] table)",
+                REQUIRED_KEYS[..REQUIRED_KEYS.len() - 1].join(", ")
+            ),
+        ));
+    }
     let cfg: ExperimentConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
         .map_err(|e| InputError::new(&file, describe(e)))?;
     cfg.validate()
         .map_err(|e| InputError::new(&file, e.to_string()))?;
     Ok(cfg)
+}
+
+/// `--out` names a folder (made if absent): an existing file there is invalid input, named in the error.
+pub fn check_out_dir(out: &Path) -> Result<(), InputError> {
+    if out.exists() && !out.is_dir() {
+        return Err(InputError::new(
+            "--out",
+            format!(
+                "`{}` is an existing file, not a folder; name a folder (it is made if absent)",
+                out.display()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The resolved config as TOML text (every field, defaults included).
@@ -135,6 +210,9 @@ pub fn run_dir(out: &Path, cfg: &ExperimentConfig, seed: u64) -> PathBuf {
 mod tests {
     use super::*;
 
+    /// The required keys, for tests that are about something else.
+    const REQUIRED: &str = "[experiment]\nname = \"x\"\nseeds = [0]\n[train]\ntotal_env_steps = 1024\nnum_envs = 2\n[eval]\nepisodes = 2\n";
+
     fn write(name: &str, text: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("ltc-cfg-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("mkdir");
@@ -145,7 +223,10 @@ mod tests {
 
     #[test]
     fn typo_is_rejected_with_file_and_key() {
-        let p = write("typo.toml", "[algo.ppo]\nclip_epss = 0.1\n");
+        let p = write(
+            "typo.toml",
+            &format!("{REQUIRED}[algo.ppo]\nclip_epss = 0.1\n"),
+        );
         let e = load(&p, &[]).expect_err("rejected").to_string();
         assert!(e.contains("typo.toml"), "{e}");
         assert!(e.contains("key `algo.ppo.clip_epss`"), "{e}");
@@ -153,8 +234,48 @@ mod tests {
     }
 
     #[test]
+    fn missing_required_keys_are_all_named() {
+        let p = write("empty.toml", "");
+        let e = load(&p, &[]).expect_err("empty file").to_string();
+        assert!(e.contains("empty.toml"), "{e}");
+        for key in REQUIRED_KEYS {
+            assert!(e.contains(&format!("`{key}`")), "{key} named: {e}");
+        }
+        let p = write(
+            "partial.toml",
+            "algo = 3\n[experiment]\nname = \"x\"\n[train]\nnum_envs = 2\n",
+        );
+        let t: toml::Table = std::fs::read_to_string(&p)
+            .expect("read")
+            .parse()
+            .expect("toml");
+        assert_eq!(
+            missing_keys(&t),
+            [
+                "experiment.seeds",
+                "train.total_env_steps",
+                "eval.episodes",
+                "algo"
+            ]
+        );
+        let e = load(&p, &[]).expect_err("partial").to_string();
+        assert!(
+            !e.contains("`experiment.name`") && e.contains("`eval.episodes`"),
+            "{e}"
+        );
+        let p = write("full.toml", &format!("{REQUIRED}[algo]\n"));
+        load(&p, &[]).expect("every required key present");
+        let p = write("no_algo.toml", REQUIRED);
+        let e = load(&p, &[]).expect_err("no [algo]").to_string();
+        assert!(e.contains("`algo`"), "{e}");
+        load(&p, &["algo.name=ppo".into()]).expect("a --set counts as present");
+        load_sections(&write("env_only.toml", "[env]\nid = \"underarm\"\n"), &[])
+            .expect("commands that read [env] only accept a file without the rest");
+    }
+
+    #[test]
     fn set_overrides_before_validation() {
-        let p = write("ok.toml", "[experiment]\nname = \"x\"\n");
+        let p = write("ok.toml", &format!("{REQUIRED}[algo]\n"));
         let cfg = load(
             &p,
             &[
@@ -180,12 +301,24 @@ mod tests {
 
     #[test]
     fn wrong_type_and_bad_names_are_rejected() {
-        let p = write("type.toml", "[train]\nnum_envs = \"eight\"\n");
-        let e = load(&p, &[]).expect_err("type").to_string();
+        let p = write("type.toml", &format!("{REQUIRED}[algo]\n"));
+        let e = load(&p, &["train.num_envs=\"eight\"".into()])
+            .expect_err("type")
+            .to_string();
         assert!(e.contains("train.num_envs"), "{e}");
-        let p = write("name.toml", "[experiment]\nname = \"../escape\"\n");
-        let e = load(&p, &[]).expect_err("name").to_string();
+        let e = load(&p, &["experiment.name=\"../escape\"".into()])
+            .expect_err("name")
+            .to_string();
         assert!(e.contains("experiment.name"), "{e}");
+    }
+
+    #[test]
+    fn out_must_not_be_an_existing_file() {
+        let f = write("a_file.txt", "x");
+        let e = check_out_dir(&f).expect_err("a file").to_string();
+        assert!(e.contains("a_file.txt"), "{e}");
+        check_out_dir(f.parent().expect("dir")).expect("an existing folder");
+        check_out_dir(&f.with_extension("new")).expect("a folder to create");
     }
 
     #[test]

@@ -22,7 +22,7 @@ use clap::{Parser, Subcommand};
 use crate::config::InputError;
 
 /// mimalloc instead of the system allocator: the physics step allocates and frees small buffers every step, and
-/// with mimalloc `bench env` ran ~10 % faster with 64 envs and ~3 % with one (`ltc-envs/src/hand/README.md`).
+/// with mimalloc `bench env` ran ~10 % faster with 64 envs and ~3 % with one (`docs/physics.md`).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -96,6 +96,15 @@ fn list() -> anyhow::Result<()> {
 }
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    let out = match &cli.command {
+        Command::Run(a) => Some(&a.out),
+        Command::Render(a) => Some(&a.out),
+        Command::Objects(a) => a.out.as_ref(),
+        _ => None,
+    };
+    if let Some(out) = out {
+        config::check_out_dir(out)?;
+    }
     match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Validate { config, sets } => {

@@ -51,7 +51,13 @@ fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
     let dir = tmp("typo");
     std::fs::create_dir_all(&dir).expect("mkdir");
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, "[algo.ppo]\nclip_epss = 0.1\n").expect("write");
+    let smoke =
+        std::fs::read_to_string(workspace().join("configs/smoke.toml")).expect("smoke.toml");
+    std::fs::write(
+        &bad,
+        smoke.replace("[algo.ppo]\n", "[algo.ppo]\nclip_epss = 0.1\n"),
+    )
+    .expect("write");
     let o = run(&["validate", bad.to_str().expect("path")]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let msg = text(&o);
@@ -59,6 +65,115 @@ fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
         msg.contains("bad.toml") && msg.contains("algo.ppo.clip_epss") && msg.contains("clip_eps"),
         "{msg}"
     );
+}
+
+#[test]
+fn every_shipped_config_validates() {
+    let mut configs: Vec<PathBuf> = std::fs::read_dir(workspace().join("configs"))
+        .expect("configs/")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    configs.sort();
+    assert!(configs.len() >= 4, "{configs:?}");
+    for cfg in configs {
+        let o = run(&["validate", cfg.to_str().expect("path")]);
+        assert_eq!(o.status.code(), Some(0), "{}: {}", cfg.display(), text(&o));
+    }
+}
+
+#[test]
+fn an_empty_config_names_every_missing_key_and_exits_2() {
+    let dir = tmp("empty");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let empty = dir.join("empty.toml");
+    std::fs::write(&empty, "").expect("write");
+    let out = dir.join("out");
+    for cmd in ["validate", "run"] {
+        let mut args = vec![cmd, empty.to_str().expect("path")];
+        if cmd == "run" {
+            args.extend(["--out", out.to_str().expect("path")]);
+        }
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", text(&o));
+        let msg = text(&o);
+        assert!(msg.contains("empty.toml"), "{msg}");
+        for key in [
+            "`experiment.name`",
+            "`experiment.seeds`",
+            "`train.total_env_steps`",
+            "`train.num_envs`",
+            "`eval.episodes`",
+            "`algo`",
+        ] {
+            assert!(msg.contains(key), "{cmd}: {key} not named: {msg}");
+        }
+    }
+    assert!(!out.exists(), "nothing is written for an empty config");
+}
+
+#[test]
+fn describe_an_unknown_task_exits_2_with_the_allowed_names() {
+    let o = run(&["describe", "juggling"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let msg = text(&o);
+    assert!(
+        msg.contains("juggling") && msg.contains("underarm") && msg.contains("overarmrightleft45"),
+        "{msg}"
+    );
+    let o = run(&["describe", "underarm"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+#[test]
+fn out_naming_an_existing_file_exits_2_and_names_it() {
+    let dir = tmp("out-file");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let file = dir.join("not_a_folder.txt");
+    std::fs::write(&file, "keep me").expect("write");
+    let f = file.to_str().expect("path");
+    for args in [
+        vec!["run", "configs/smoke.toml", "--out", f],
+        vec![
+            "render",
+            "configs/catch_underarm_ppo_smoke.toml",
+            "--out",
+            f,
+        ],
+        vec!["objects", "--out", f],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(
+            text(&o).contains("not_a_folder.txt"),
+            "{args:?}: {}",
+            text(&o)
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&file).expect("file"), "keep me");
+}
+
+#[test]
+fn bench_env_and_bench_hand_share_the_step_flags() {
+    for cmd in ["env", "hand"] {
+        let o = run(&["bench", cmd, "--help"]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let help = text(&o);
+        for flag in ["--substeps <SUBSTEPS>", "--solver-iters <SOLVER_ITERS>"] {
+            assert!(
+                help.contains(flag),
+                "bench {cmd} --help lacks {flag}: {help}"
+            );
+        }
+    }
+    let o = run(&["bench", "env", "--task", "underarm", "--solver-iters", "0"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a zero iteration count is refused: {}",
+        text(&o)
+    );
+    assert!(text(&o).contains("num_solver_iterations"), "{}", text(&o));
 }
 
 #[test]
