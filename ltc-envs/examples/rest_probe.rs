@@ -38,7 +38,7 @@ fn main() {
                 .expect("build the catch env");
                 let mut obs = vec![0.0; env.spec().obs_dim];
                 env.reset(Some(1), &mut obs);
-                let p0 = env.object_state().0;
+                let p0 = env.object_state().expect("object").0;
                 let mut ended = None;
                 for k in 0..90 {
                     let out = env.step(&[0.0; 52], &mut obs);
@@ -46,7 +46,7 @@ fn main() {
                         ended = Some(k);
                     }
                 }
-                let (p, _, v, w) = env.object_state();
+                let (p, _, v, w) = env.object_state().expect("object");
                 println!(
                     "{substeps}x{iterations} refreshed={per_substep:<5} {:<8} {:<7} moved {:.4} m  dz {:+.4} m  |v| {:.4} m/s  |w| {:.3} rad/s  reset rule at step {ended:?}",
                     task.id(),

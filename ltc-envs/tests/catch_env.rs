@@ -4,15 +4,21 @@
 //!
 //! The random-action soak runs `LTC_CATCH_SOAK_STEPS` steps per task (default 2,500, so the suite stays short in a
 //! debug build; CI runs it with 20000; the 1M-step benchmark soak is `LTC_CATCH_SOAK_STEPS=1000000 cargo test
-//! --release -p ltc-envs --test catch_env random_actions`, optionally split with `LTC_CATCH_SOAK_TASKS`). Besides the
-//! observation and reward, which mask non-finite values, it checks every body's pose and velocity.
+//! --release -p ltc-envs --test catch_env random_actions`, optionally split with `LTC_CATCH_SOAK_TASKS`). It checks
+//! raw values: the step's result (an error on any non-finite action, state, reward or observation), the reward, the
+//! observation before its ±5 clip, and the object's speed; `the_soak_check_fires_on_bad_raw_values` shows each check
+//! failing on a bad value.
 
+use ltc_core::StepOutcome;
 use ltc_core::{Env, VecEnv, check_env, rng_for};
 use ltc_envs::EnvConfig;
-use ltc_envs::catch::{ACT_DIM, CatchConfig, CatchEnv, OBS_DIM, Task, build_catch_env};
+use ltc_envs::catch::{
+    ACT_DIM, CatchConfig, CatchEnv, CatchError, CatchResult, OBS_DIM, Task, build_catch_env,
+};
 use ltc_envs::hand::HandConfig;
 use ltc_envs::objects::ObjectsConfig;
 use rand::RngExt;
+use rapier3d::math::{Rotation, Vector};
 
 fn env_cfg(cfg: &CatchConfig, index: usize) -> CatchEnv {
     build_catch_env(
@@ -47,6 +53,43 @@ fn check_env_passes_on_every_task() {
     }
 }
 
+/// Largest magnitude a raw (unclipped) observation value may reach in the soak: far above anything a sound step
+/// produces (contact force-torques × 10 are the largest values), far below an exploding simulation's.
+const RAW_OBS_LIMIT: f32 = 1e6;
+/// Largest object speed the soak accepts, m/s (a thrown object moves at a few m/s).
+const OBJECT_SPEED_LIMIT: f32 = 100.0;
+
+/// The soak's checks of one step, on raw values (before the ±5 clip): the step succeeded (the env fails on a
+/// non-finite action, state, reward or observation), the reward is finite, every raw observation value is
+/// finite and within ±[`RAW_OBS_LIMIT`], and the object is slower than [`OBJECT_SPEED_LIMIT`].
+fn soak_check(
+    out: &CatchResult<StepOutcome>,
+    raw_obs: &CatchResult<()>,
+    raw: &[f32],
+    object_speed: f32,
+) -> Result<(), String> {
+    let out = out.as_ref().map_err(|e| format!("step failed: {e}"))?;
+    if !out.reward.is_finite() {
+        return Err(format!("reward {}", out.reward));
+    }
+    raw_obs
+        .as_ref()
+        .map_err(|e| format!("raw observation: {e}"))?;
+    if let Some(i) = raw
+        .iter()
+        .position(|v| !v.is_finite() || v.abs() > RAW_OBS_LIMIT)
+    {
+        return Err(format!("raw observation value {i} = {}", raw[i]));
+    }
+    if let Some(s) = out.info.scalars.iter().find(|s| !s.1.is_finite()) {
+        return Err(format!("info scalar {} = {}", s.0, s.1));
+    }
+    if !(object_speed <= OBJECT_SPEED_LIMIT) {
+        return Err(format!("object speed {object_speed} m/s"));
+    }
+    Ok(())
+}
+
 #[test]
 fn random_actions_never_give_nan_or_panic() {
     let steps: usize = std::env::var("LTC_CATCH_SOAK_STEPS")
@@ -65,8 +108,8 @@ fn random_actions_never_give_nan_or_panic() {
         }
         let mut e = env(task, ti);
         let mut rng = rng_for(11, "soak", ti as u64);
-        let mut obs = vec![0.0; OBS_DIM];
-        e.reset(Some(ti as u64), &mut obs);
+        let (mut obs, mut raw) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+        e.try_reset(Some(ti as u64), &mut obs).expect("reset");
         let (mut episodes, mut act) = (0, vec![0.0f32; ACT_DIM]);
         for t in 0..steps {
             // Mostly uniform actions, sometimes saturated ones (full force and torque on both bases).
@@ -78,31 +121,120 @@ fn random_actions_never_give_nan_or_panic() {
                     rng.random_range(-1.0..1.0)
                 }
             });
-            let out = e.step(&act, &mut obs);
-            assert!(
-                out.reward.is_finite(),
-                "{} step {t}: reward {}",
-                task.id(),
-                out.reward
-            );
-            assert!(
-                obs.iter().all(|v| v.is_finite() && v.abs() <= 5.0),
-                "{} step {t}: bad observation",
-                task.id()
-            );
-            assert!(out.info.scalars.iter().all(|s| s.1.is_finite()));
-            assert!(
-                e.state_is_finite(),
-                "{} step {t}: a body's pose or velocity is not finite",
-                task.id()
-            );
+            let out = e.try_step(&act, &mut obs);
+            let raw_obs = e.raw_observation(&mut raw, false);
+            let speed = e.object_state().map_or(f32::NAN, |s| s.2.length());
+            if let Err(msg) = soak_check(&out, &raw_obs, &raw, speed) {
+                panic!("{} step {t}: {msg}", task.id());
+            }
+            let out = out.expect("checked");
             if out.terminated || out.truncated {
                 episodes += 1;
-                e.reset(None, &mut obs);
+                e.try_reset(None, &mut obs).expect("reset");
             }
         }
         assert!(episodes > 0, "{}", task.id());
     }
+}
+
+#[test]
+fn the_soak_check_fires_on_bad_raw_values() {
+    let mut e = env(Task::Underarm, 0);
+    let (mut obs, mut raw) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+    let out = e.try_step(&[0.0; ACT_DIM], &mut obs);
+    let raw_obs = e.raw_observation(&mut raw, false);
+    assert_eq!(soak_check(&out, &raw_obs, &raw, 0.0), Ok(()));
+    let mut bad = raw.clone();
+    bad[300] = 2.0 * RAW_OBS_LIMIT;
+    assert!(
+        soak_check(&out, &raw_obs, &bad, 0.0).is_err(),
+        "huge raw value"
+    );
+    bad[300] = f32::NAN;
+    assert!(
+        soak_check(&out, &raw_obs, &bad, 0.0).is_err(),
+        "NaN raw value"
+    );
+    assert!(
+        soak_check(&out, &raw_obs, &raw, f32::NAN).is_err(),
+        "NaN speed"
+    );
+    assert!(
+        soak_check(&out, &raw_obs, &raw, 150.0).is_err(),
+        "fast object"
+    );
+    let mut nan_reward = e.try_step(&[0.0; ACT_DIM], &mut obs);
+    if let Ok(o) = nan_reward.as_mut() {
+        o.reward = f32::NAN;
+    }
+    assert!(
+        soak_check(&nan_reward, &raw_obs, &raw, 0.0).is_err(),
+        "NaN reward"
+    );
+    // A non-finite physics state: the env's step fails, so the soak's check fires on it.
+    e.place_object(
+        Vector::new(0.0, f32::NAN, 1.0),
+        Rotation::IDENTITY,
+        Vector::ZERO,
+        Vector::ZERO,
+    );
+    let out = e.try_step(&[0.0; ACT_DIM], &mut obs);
+    let msg = soak_check(&out, &Ok(()), &raw, 0.0).expect_err("non-finite state");
+    assert!(msg.contains("non-finite physics state"), "{msg}");
+}
+
+#[test]
+fn errors_surface_with_task_object_and_step() {
+    let mut e = env(Task::Overarm, 2);
+    let mut obs = vec![0.0; OBS_DIM];
+    e.try_reset(Some(3), &mut obs).expect("reset");
+    e.try_step(&[0.0; ACT_DIM], &mut obs).expect("a zero step");
+    let mut a = [0.0; ACT_DIM];
+    a[7] = f32::NAN;
+    let err = e.try_step(&a, &mut obs).expect_err("NaN action");
+    let name = e.object().name.clone();
+    match &err {
+        CatchError::Episode {
+            task,
+            object,
+            step,
+            source,
+        } => {
+            assert_eq!(
+                (*task, object.as_str(), *step),
+                ("overarm", name.as_str(), 1)
+            );
+            assert!(
+                matches!(**source, CatchError::NonFiniteAction { index: 7, .. }),
+                "{source}"
+            );
+        }
+        other => panic!("unexpected error {other}"),
+    }
+    let text = err.to_string();
+    assert!(
+        text.contains("overarm") && text.contains(&name) && text.contains("step 1"),
+        "{text}"
+    );
+    a[7] = f32::INFINITY;
+    assert!(e.try_step(&a, &mut obs).is_err(), "infinite action");
+    assert!(e.try_step(&[0.0; 3], &mut obs).is_err(), "short action");
+    // A NaN object state is an error of the step, not a fallen object.
+    e.place_object(
+        Vector::new(f32::NAN, 0.0, 1.0),
+        Rotation::IDENTITY,
+        Vector::ZERO,
+        Vector::ZERO,
+    );
+    let err = e
+        .try_step(&[0.0; ACT_DIM], &mut obs)
+        .expect_err("NaN state");
+    assert!(err.to_string().contains("non-finite"), "{err}");
+    // The reset restores a sound state.
+    e.try_reset(Some(3), &mut obs)
+        .expect("reset after an error");
+    e.try_step(&[0.0; ACT_DIM], &mut obs)
+        .expect("a step after the reset");
 }
 
 fn trajectory(e: &mut dyn Env, seed: u64, steps: usize) -> Vec<f32> {
@@ -191,7 +323,7 @@ fn vec_env(parallel: bool) -> VecEnv {
         id: "underarm".into(),
         ..EnvConfig::default()
     };
-    let envs = (0..4).map(|i| cfg.build(i, 4).expect("build")).collect();
+    let envs = (0..9).map(|i| cfg.build(i, 9).expect("build")).collect();
     VecEnv::new(envs, parallel).expect("vec env")
 }
 
@@ -203,7 +335,7 @@ fn vec_env_is_the_same_sequential_and_on_two_threads() {
         let mut rng = rng_for(5, "actions", 0);
         let mut returns = Vec::new();
         for _ in 0..120 {
-            let a: Vec<f32> = (0..4 * ACT_DIM)
+            let a: Vec<f32> = (0..9 * ACT_DIM)
                 .map(|_| rng.random_range(-1.0..1.0))
                 .collect();
             let s = v.step(&a).expect("step");
@@ -265,7 +397,7 @@ fn the_registry_builds_every_task_and_the_422_ablation() {
             id: task.id().into(),
             ..EnvConfig::default()
         };
-        let e = cfg.build(3, 8).expect("build");
+        let e = cfg.build(3, 9).expect("build");
         assert_eq!(e.spec().obs_dim, 424);
     }
     let mut cfg = EnvConfig {
@@ -273,6 +405,7 @@ fn the_registry_builds_every_task_and_the_422_ablation() {
         ..EnvConfig::default()
     };
     cfg.catch.shape_feature = false;
+    cfg.objects.only = vec!["apple".into()];
     let mut e = cfg.build(0, 1).expect("build");
     assert_eq!(e.spec().obs_dim, 422);
     assert!(check_env(e.as_mut(), 0, 1).is_ok());

@@ -3,7 +3,7 @@
 
 use ltc_envs::catch::{
     BASE_OBS, HandObs, OBS_DIM, ObsState, TipObs, euler_xyz, layout, quat_mul_conj,
-    write_observation,
+    write_observation, write_raw_observation,
 };
 use rapier3d::math::Rotation;
 
@@ -137,12 +137,16 @@ fn euler_angles_above_5_are_clipped_like_bidexhands() {
 }
 
 #[test]
-fn non_finite_values_become_zero() {
+fn non_finite_values_are_not_replaced() {
+    // The writer passes NaN and infinities through (the env turns them into an error); the clip keeps NaN as NaN.
     let mut s = state();
     s.object_linvel = [f32::NAN, f32::INFINITY, 1.0];
+    let mut raw = vec![0.0; OBS_DIM];
+    write_raw_observation(&s, &mut raw);
+    assert!(raw[405].is_nan() && raw[406] == f32::INFINITY && raw[407] == 1.0);
     let mut o = vec![0.0; OBS_DIM];
     write_observation(&s, &mut o);
-    assert_eq!(&o[405..408], &[0.0, 0.0, 1.0]);
+    assert!(o[405].is_nan() && o[406] == 5.0 && o[407] == 1.0);
 }
 
 #[test]

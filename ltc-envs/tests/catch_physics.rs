@@ -42,7 +42,7 @@ fn flight(env: &mut CatchEnv, start: Vector, v0: Vector, steps: usize) -> Vec<Ve
     (0..steps)
         .map(|_| {
             env.step(&[0.0; 52], &mut obs);
-            env.object_state().0
+            env.object_state().expect("object").0
         })
         .collect()
 }
@@ -236,11 +236,16 @@ fn joint_target_actions_map_to_each_actuator_range() {
     assert_eq!(&obs[173..199], &a[..26]);
     assert_eq!(&obs[372..398], &a[26..]);
     let mut big = [3.0f32; 52];
-    big[0] = f32::NAN;
-    env.step(&big, &mut obs);
-    assert_eq!(obs[173], 0.0);
+    big[0] = -3.0;
+    env.try_step(&big, &mut obs).expect("step");
+    assert_eq!(obs[173], -1.0);
     assert!(
         obs[174..199].iter().all(|&x| x == 1.0),
         "actions are clipped to [−1, 1]"
+    );
+    big[0] = f32::NAN;
+    assert!(
+        env.try_step(&big, &mut obs).is_err(),
+        "a NaN action is an error"
     );
 }

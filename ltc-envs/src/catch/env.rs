@@ -13,7 +13,7 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use super::config::{CatchConfig, SuccessMetric};
 use super::error::{CatchError, CatchResult};
-use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, layout};
+use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, clip_observation, layout};
 use super::reset::{ResetState, check_reset};
 use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
 use super::sense::{observe, palm_body};
@@ -177,14 +177,7 @@ impl CatchEnv {
             objects: objects.clone(),
             params: nominal,
         };
-        let reward = RewardParams {
-            k: params.reward_k,
-            dist_scale: params.dist_scale,
-            action_penalty: cfg.reward.action_penalty,
-            success_bonus: cfg.reward.success_bonus,
-            bonus_tolerance: params.bonus_tolerance,
-            fall_penalty: cfg.reward.fall_penalty,
-        };
+        let reward = cfg.reward_params();
         let spec = EnvSpec {
             obs_groups: layout(cfg.shape_feature),
             ..EnvSpec::symmetric(
@@ -216,7 +209,7 @@ impl CatchEnv {
         env.set_object_colliders(nominal);
         env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
         let mut obs = vec![0.0; env.spec.obs_dim];
-        env.reset(Some(seed), &mut obs);
+        env.try_reset(Some(seed), &mut obs)?;
         Ok(env)
     }
 
@@ -238,6 +231,11 @@ impl CatchEnv {
     /// The two hands (thrower, catcher).
     pub fn hands(&self) -> &[Hand; 2] {
         &self.hands
+    }
+
+    /// The palm bodies of the thrower and the catcher.
+    pub fn palm_bodies(&self) -> [RigidBodyHandle; 2] {
+        self.palms
     }
 
     /// The object's rigid body.
@@ -294,40 +292,95 @@ impl CatchEnv {
     }
 
     /// Object position, orientation, linear and angular velocity.
-    pub fn object_state(&self) -> (Vector, Rotation, Vector, Vector) {
-        match self.world.bodies.get(self.object.body) {
-            Some(rb) => (rb.translation(), *rb.rotation(), rb.linvel(), rb.angvel()),
-            None => (Vector::ZERO, Rotation::IDENTITY, Vector::ZERO, Vector::ZERO),
+    pub fn object_state(&self) -> CatchResult<(Vector, Rotation, Vector, Vector)> {
+        let rb = self
+            .world
+            .bodies
+            .get(self.object.body)
+            .ok_or(CatchError::MissingBody("object"))?;
+        Ok((rb.translation(), *rb.rotation(), rb.linvel(), rb.angvel()))
+    }
+
+    /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`) and clips
+    /// it. A non-finite value is an error naming its observation group.
+    fn write_obs(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
+        self.raw_observation(obs, fresh)?;
+        clip_observation(obs);
+        Ok(())
+    }
+
+    /// The observation before the ±5 clip (fingertip wrenches zero with `fresh`), checked finite: what the soak
+    /// tests bound.
+    pub fn raw_observation(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
+        observe(self, obs, fresh)?;
+        match obs.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => {
+                let group = self
+                    .spec
+                    .obs_groups
+                    .iter()
+                    .find(|g| g.range.contains(&i))
+                    .map_or("?", |g| g.name.as_str());
+                Err(CatchError::NonFinite {
+                    what: format!("observation value {i} ({group}) = {}", obs[i]),
+                })
+            }
         }
     }
 
-    /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`).
-    fn write_obs(&self, obs: &mut [f32], fresh: bool) {
-        if let Err(e) = observe(self, obs, fresh) {
-            tracing::error!(error = %e, "catch env: cannot read the hand state; observation zeroed");
-            obs.fill(0.0);
-        }
-    }
-
-    /// Whether every body's pose and velocity is finite. The observation and reward mask non-finite values (so a
-    /// learner never sees NaN); this is what reports them, as the `non_finite_state` info scalar.
+    /// Whether every body's pose and velocity is finite ([`CatchEnv::try_step`] fails when one is not).
     pub fn state_is_finite(&self) -> bool {
-        self.world.bodies.iter().all(|(_, b)| {
+        self.first_non_finite_body().is_none()
+    }
+
+    fn first_non_finite_body(&self) -> Option<RigidBodyHandle> {
+        self.world.bodies.iter().find_map(|(h, b)| {
             let p = b.position();
-            p.translation.is_finite()
+            let finite = p.translation.is_finite()
                 && p.rotation.is_finite()
                 && b.linvel().is_finite()
-                && b.angvel().is_finite()
+                && b.angvel().is_finite();
+            (!finite).then_some(h)
         })
     }
 
-    /// One control step of physics with the already-set actions.
-    fn simulate(&mut self) {
+    /// One control step of physics with the already-set actions; errors when a body's state is not finite after it.
+    fn simulate(&mut self) -> CatchResult<()> {
         for _ in 0..self.cfg.physics.substeps {
             for h in &self.hands {
-                let _ = h.pre_step(&mut self.world.multibody_joints);
+                h.pre_step(&mut self.world.multibody_joints)?;
             }
             self.world.step();
+        }
+        match self.first_non_finite_body() {
+            None => Ok(()),
+            Some(h) => {
+                let who = if h == self.object.body {
+                    "the object".to_string()
+                } else if let Some(i) = self
+                    .hands
+                    .iter()
+                    .position(|hand| hand.bodies().contains(&h))
+                {
+                    format!("a body of hand {i}")
+                } else {
+                    "a body".to_string()
+                };
+                Err(CatchError::NonFinite {
+                    what: format!("physics state: pose or velocity of {who}"),
+                })
+            }
+        }
+    }
+
+    /// `e` with the task, object and step it happened at.
+    fn in_context(&self, e: CatchError) -> CatchError {
+        CatchError::Episode {
+            task: self.cfg.task.id(),
+            object: self.object.source.name.clone(),
+            step: self.steps,
+            source: Box::new(e),
         }
     }
 
@@ -360,13 +413,13 @@ impl CatchEnv {
                 .bodies
                 .get(self.palms[i])
                 .map(|b| b.translation())
-                .unwrap_or(Vector::NAN)
+                .ok_or(CatchError::MissingBody("palm"))
         };
         Ok(ResetState {
-            object: self.object_state().0,
+            object: self.object_state()?.0,
             goal: self.params.goal,
             roots: [root(0)?, root(1)?],
-            palms: [palm(0), palm(1)],
+            palms: [palm(0)?, palm(1)?],
         })
     }
 
@@ -431,9 +484,76 @@ impl CatchEnv {
                 ("episode_return", self.episode_return),
                 ("success_return", b(by_return)),
                 ("success_distance", b(by_distance)),
-                ("non_finite_state", b(!self.state_is_finite())),
             ],
         }
+    }
+}
+
+impl CatchEnv {
+    /// Starts an episode (reseeding the env's stream with `seed` when given) and writes its first observation.
+    /// Errors carry the task, object and step.
+    pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> CatchResult<()> {
+        if let Some(s) = seed {
+            self.rng = SeedStream::seed_from_u64(s);
+        }
+        self.reset_episode()
+            .and_then(|()| self.write_obs(obs, true))
+            .map_err(|e| self.in_context(e))
+    }
+
+    /// One control step: the 52 actions (each finite; clipped to [−1, 1] like Bi-DexHands' `clip_actions`), the
+    /// physics, the reset rules, the reward and the next observation. A non-finite action, a hand that cannot be
+    /// driven or read, a non-finite physics state, reward or observation value is an error with the task, object
+    /// and step; nothing is replaced by a number.
+    pub fn try_step(&mut self, action: &[f32], obs: &mut [f32]) -> CatchResult<StepOutcome> {
+        self.step_inner(action, obs).map_err(|e| self.in_context(e))
+    }
+
+    fn step_inner(&mut self, action: &[f32], obs: &mut [f32]) -> CatchResult<StepOutcome> {
+        if action.len() != ACT_DIM {
+            return Err(CatchError::Input(format!(
+                "expected {ACT_DIM} actions, got {}",
+                action.len()
+            )));
+        }
+        let mut a = [0.0; ACT_DIM];
+        for (i, (dst, &src)) in a.iter_mut().zip(action).enumerate() {
+            if !src.is_finite() {
+                return Err(CatchError::NonFiniteAction {
+                    index: i,
+                    value: src,
+                });
+            }
+            *dst = src.clamp(-1.0, 1.0);
+        }
+        self.apply_actions(&a)?;
+        self.last_actions = a;
+        self.simulate()?;
+        self.steps += 1;
+        let cause = check_reset(&self.params.reset, &self.reset_state()?);
+        let (pos, rot, _, _) = self.object_state()?;
+        let inputs = RewardInputs {
+            object_pos: pos,
+            object_rot: rot,
+            goal_pos: self.params.goal,
+            goal_rot: self.goal_rot,
+            actions: &a,
+            failed: cause.is_some(),
+        };
+        let terms = reward_terms(&inputs, &self.reward);
+        if !terms.total.is_finite() {
+            return Err(CatchError::NonFinite {
+                what: format!("reward ({})", terms.total),
+            });
+        }
+        self.episode_return += f64::from(terms.total);
+        self.write_obs(obs, false)?;
+        Ok(StepOutcome {
+            reward: terms.total,
+            terminated: cause.is_some(),
+            truncated: cause.is_none() && self.steps >= self.cfg.episode_length,
+            info: self.info(&terms, cause.map_or(0, |c| c.code())),
+        })
     }
 }
 
@@ -443,56 +563,14 @@ impl Env for CatchEnv {
     }
 
     fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) {
-        if let Some(s) = seed {
-            self.rng = SeedStream::seed_from_u64(s);
+        // MERGE: becomes a `?` once Env is fallible
+        if let Err(e) = self.try_reset(seed, obs) {
+            panic!("{e}");
         }
-        if let Err(e) = self.reset_episode() {
-            tracing::error!(error = %e, "catch env: reset failed");
-        }
-        self.write_obs(obs, true);
     }
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
-        let mut a = [0.0; ACT_DIM];
-        for (dst, &src) in a.iter_mut().zip(action) {
-            *dst = if src.is_finite() {
-                src.clamp(-1.0, 1.0)
-            } else {
-                0.0
-            };
-        }
-        let applied = self.apply_actions(&a);
-        self.last_actions = a;
-        self.simulate();
-        self.steps += 1;
-        let state = applied.and_then(|()| self.reset_state());
-        let cause = match &state {
-            Ok(s) => check_reset(&self.params.reset, s),
-            Err(e) => {
-                tracing::error!(error = %e, "catch env: cannot read the hand state; terminating");
-                Some(super::reset::ResetCause::ObjectLow)
-            }
-        };
-        let (pos, rot, _, _) = self.object_state();
-        let inputs = RewardInputs {
-            object_pos: pos,
-            object_rot: rot,
-            goal_pos: self.params.goal,
-            goal_rot: self.goal_rot,
-            actions: &a,
-            failed: cause.is_some(),
-        };
-        let mut terms = reward_terms(&inputs, &self.reward);
-        if !terms.total.is_finite() {
-            terms.total = 0.0;
-        }
-        self.episode_return += f64::from(terms.total);
-        self.write_obs(obs, false);
-        StepOutcome {
-            reward: terms.total,
-            terminated: cause.is_some(),
-            truncated: cause.is_none() && self.steps >= self.cfg.episode_length,
-            info: self.info(&terms, cause.map_or(0, |c| c.code())),
-        }
+        // MERGE: becomes a `?` once Env is fallible
+        self.try_step(action, obs).unwrap_or_else(|e| panic!("{e}"))
     }
 }

@@ -27,8 +27,9 @@ pub use env::{CONTROL_DT, CatchEnv, FORCE_UNIT, TORQUE_UNIT};
 pub use error::{CatchError, CatchResult};
 pub use obs::{
     ACT_DIM, BASE_OBS, FORCE_SCALE, HAND_ACTIONS, HAND_OBS, HandObs, LayoutRow,
-    OBJECT_ANGVEL_SCALE, OBS_CLIP, OBS_DIM, ObsState, TipObs, VEL_SCALE, action_layout, euler_xyz,
-    layout, quat_mul_conj, unscale, write_observation,
+    OBJECT_ANGVEL_SCALE, OBS_CLIP, OBS_DIM, ObsState, TipObs, VEL_SCALE, action_layout,
+    clip_observation, euler_xyz, layout, quat_mul_conj, unscale, write_observation,
+    write_raw_observation,
 };
 pub use outline::{OutlinePiece, Owner, SceneOutline, scene_outline};
 pub use reset::{

@@ -180,11 +180,12 @@ fn write_hand(w: &mut Writer<'_>, h: &HandObs) {
 }
 
 /// Writes the observation of `s` into `out` (length [`OBS_DIM`], or [`BASE_OBS`] to leave out the shape
-/// feature), in the order and scaling of §3, and clips every value to ±[`OBS_CLIP`]. Non-finite values become 0.
+/// feature), in the order and scaling of §3, without clipping. A non-finite input stays non-finite (the env reports
+/// it as an error; nothing is replaced).
 ///
 /// # Panics
 /// If `out` is shorter than [`BASE_OBS`].
-pub fn write_observation(s: &ObsState, out: &mut [f32]) {
+pub fn write_raw_observation(s: &ObsState, out: &mut [f32]) {
     let mut w = Writer { out, at: 0 };
     for h in &s.hands {
         write_hand(&mut w, h);
@@ -197,13 +198,22 @@ pub fn write_observation(s: &ObsState, out: &mut [f32]) {
     if w.out.len() >= OBS_DIM {
         w.put(s.shape_feature);
     }
-    for v in w.out.iter_mut() {
-        *v = if v.is_finite() {
-            v.clamp(-OBS_CLIP, OBS_CLIP)
-        } else {
-            0.0
-        };
+}
+
+/// Clips every value to ±[`OBS_CLIP`] (Bi-DexHands `clip_observations`); NaN stays NaN.
+pub fn clip_observation(out: &mut [f32]) {
+    for v in out.iter_mut() {
+        *v = v.clamp(-OBS_CLIP, OBS_CLIP);
     }
+}
+
+/// [`write_raw_observation`] then [`clip_observation`]: the observation the agent sees.
+///
+/// # Panics
+/// If `out` is shorter than [`BASE_OBS`].
+pub fn write_observation(s: &ObsState, out: &mut [f32]) {
+    write_raw_observation(s, out);
+    clip_observation(out);
 }
 
 /// One row of the layout table.

@@ -62,7 +62,7 @@ fn hand_obs(env: &CatchEnv, i: usize, fresh: bool) -> CatchResult<HandObs> {
 /// The plain observation state of `env` (fingertip wrenches zero when `fresh`: right after a reset the contact
 /// graph still holds the previous episode's contacts).
 pub(super) fn obs_state(env: &CatchEnv, fresh: bool) -> CatchResult<ObsState> {
-    let (pos, rot, linvel, angvel) = env.object_state();
+    let (pos, rot, linvel, angvel) = env.object_state()?;
     Ok(ObsState {
         hands: [hand_obs(env, 0, fresh)?, hand_obs(env, 1, fresh)?],
         object_pos: pos.to_array(),
