@@ -30,8 +30,9 @@ fn ids_round_trip_and_are_registered() {
     for t in Task::ALL {
         assert_eq!(Task::from_id(t.id()), Some(t));
         assert!(env_entries().iter().any(|e| e.id == t.id()));
+        // The task is named by `env.id` only; `[env.catch]` has no `task` key.
         let toml = format!("task = \"{}\"", t.id());
-        assert_eq!(toml::from_str::<CatchConfig>(&toml).expect("parse").task, t);
+        assert!(toml::from_str::<CatchConfig>(&toml).is_err());
     }
     assert_eq!(Task::from_id("catch"), None);
 }
@@ -223,10 +224,11 @@ fn per_task_constants_follow_the_authors_table() {
 
 #[test]
 fn config_parses_validates_and_overrides() {
-    let c: CatchConfig = toml::from_str(
-        "task = \"abreast\"\nepisode_length = 50\n[reward]\nk = 0.3\n[reset]\nthrower_drift = 0.15\n[physics]\nsubsteps = 1",
+    let mut c: CatchConfig = toml::from_str(
+        "episode_length = 50\n[reward]\nk = 0.3\n[reset]\nthrower_drift = 0.15\n[physics]\nsubsteps = 1",
     )
     .expect("parse");
+    c.task = Task::Abreast;
     c.validate().expect("valid");
     let p = c.resolved();
     assert_eq!((p.reward_k, p.dist_scale), (0.3, 50.0));

@@ -6,6 +6,7 @@ use ltc_core::{ConfigError, check_positive, check_range};
 use serde::{Deserialize, Serialize};
 
 use super::env::CONTROL_DT;
+use super::reward::RewardParams;
 use super::task::{Task, TaskParams};
 use crate::hand::SolverConfig;
 
@@ -91,7 +92,8 @@ impl Default for PhysicsConfig {
 pub struct RewardConfig {
     /// Exponent coefficient k; unset: the task's (0.1 for overarm, under2overarm, overarmout45; 0.2 otherwise).
     pub k: Option<f32>,
-    /// Distance scale; unset: the task's (20 for tasks with a vertical thrower, 50 otherwise; see `catch::task`).
+    /// Distance scale; unset: the task's (50; 20 with a vertical thrower; Overarm 40, Overarmout45 30: see
+    /// `Task::params`).
     pub dist_scale: Option<f32>,
     /// Weight w of the action penalty `w·Σa²` over all 52 actions. Default 0: the authors' code computes the
     /// Bi-DexHands penalty (yaml 0.0002) but never adds it.
@@ -201,7 +203,10 @@ impl Default for CatchRandomization {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CatchConfig {
-    /// The task; normally set from `env.id` by the registry. Default `underarm`.
+    /// The task. Not a config key: `env.id` is the one place a config names the task (the registry sets this from
+    /// it, so `config.resolved.toml` shows the task that ran as `env.id`, and an `env.catch.task` key is rejected as
+    /// unknown). Default `underarm` (for a `CatchConfig` built in code).
+    #[serde(skip)]
     pub task: Task,
     /// Episode length in control steps (1/60 s each); the episode is truncated after it. Default 100 (DexCatch).
     pub episode_length: usize,
@@ -370,6 +375,19 @@ impl CatchConfig {
             rule.max_dist = d;
         }
         p
+    }
+
+    /// The reward constants of the resolved task with this config's weights.
+    pub fn reward_params(&self) -> RewardParams {
+        let p = self.resolved();
+        RewardParams {
+            k: p.reward_k,
+            dist_scale: p.dist_scale,
+            action_penalty: self.reward.action_penalty,
+            success_bonus: self.reward.success_bonus,
+            bonus_tolerance: p.bonus_tolerance,
+            fall_penalty: self.reward.fall_penalty,
+        }
     }
 
     /// Observation dimension: 424, or 422 without the shape feature.

@@ -112,7 +112,7 @@ pub struct TaskParams {
     pub goal: Vector,
     /// Exponent coefficient k of the pose reward `exp(−k·(dist_scale·d + rot_dist))` (§7.3).
     pub reward_k: f32,
-    /// Distance scale of the pose reward (§5: Bi-DexHands 50, Over2Underarm 20).
+    /// Distance scale of the pose reward (not given by the paper; see [`Task::params`] for the per-task choice).
     pub dist_scale: f32,
     /// Base force scale: `F = a · dt · transition_scale · 1e5` N (§3b).
     pub transition_scale: f32,
@@ -202,6 +202,21 @@ impl Task {
     }
 
     /// The task's constants (bidexhands-facts §7.2/§7.3; scales from the Bi-DexHands yaml of the parent task, §2).
+    ///
+    /// # `dist_scale`
+    /// The paper gives neither the DexCatch yaml nor `dist_scale`. Each task takes its Bi-DexHands family's value
+    /// (20 with a vertical thrower, like CatchOver2Underarm; 50 otherwise) unless that lets the success threshold be
+    /// met without a throw. The rule: an episode in which the thrower just holds the object at its start pose must
+    /// earn at most half the threshold even with a perfect orientation (`exp(−k·dist_scale·d)` per step, d the
+    /// start–goal distance); where the family value fails it, the next multiple of 10 that passes is used:
+    /// - Overarm: 40 (k 0.1, d 0.67 m: holding earned 25.6 ≥ 15 at 20, 6.7 at 40);
+    /// - Overarmout45: 30 (k 0.1, d 0.96 m: 14.5 at 20, just under 15; 5.6 at 30);
+    /// - every other task keeps its family's value (holding: Overarm2Abreast 1.5, Under2Overarm 4.5 of 20,
+    ///   Abreast 0.5, Underarm 2.7, Abreastin45 3.0, Overarmrightleft45 5.6).
+    ///
+    /// An object resting within 1 cm of the goal for the last third of an episode, in the worst orientation, still
+    /// clears the threshold on every task (≥ 15.9), and zero actions stay far below it (≤ 7.9).
+    /// `tests/catch_success.rs` checks all three on every task.
     pub fn params(self) -> TaskParams {
         match self {
             Task::Overarm => overarm(),
@@ -264,6 +279,8 @@ fn overarm() -> TaskParams {
         [0.0, -0.62, 0.96],
     );
     p.reward_k = 0.1;
+    // Family value 20 would let holding the object score over the threshold (`Task::params`).
+    p.dist_scale = 40.0;
     p.reset = ResetRules {
         z_min: 0.8,
         z_max: Some(1.5),
@@ -368,6 +385,8 @@ fn overarmout45() -> TaskParams {
         [0.0, -0.62, 0.82],
     );
     p.reward_k = 0.1;
+    // Family value 20: holding the object scores just under the threshold (`Task::params`).
+    p.dist_scale = 30.0;
     p.bonus_tolerance = Some(0.01);
     p.reset = ResetRules {
         z_min: 0.6,
@@ -410,6 +429,8 @@ fn overarmrightleft45() -> TaskParams {
         Rotation::from_rotation_y(-FRAC_PI_4),
     );
     p.reward_k = 0.2;
+    // Overarm's 40 is not needed with k = 0.2: the family value (`Task::params`).
+    p.dist_scale = 20.0;
     p.reset.thrower_drift = drift(DriftPoint::Root, p.thrower.pos, 0.1);
     p.reset.dx_max = Some(0.4);
     p
