@@ -51,6 +51,10 @@ impl ExperimentConfig {
         self.env.validate()?;
         self.train.validate()?;
         self.eval.validate()?;
+        self.env
+            .check_vector_size("train.num_envs", self.train.num_envs)?;
+        self.env
+            .check_vector_size("eval.num_envs", self.eval.num_envs)?;
         self.algo.validate()
     }
 }

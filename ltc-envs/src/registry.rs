@@ -16,7 +16,7 @@ pub struct EnvConfig {
     pub id: String,
     /// Pendulum-v1 constants (used when `id = "pendulum"`).
     pub pendulum: PendulumConfig,
-    /// Throw-catch task constants (used when `id` is one of the eight catch tasks; `catch.task` is set from `id`).
+    /// Throw-catch task constants (used when `id` is one of the eight catch tasks, which `id` names).
     pub catch: CatchConfig,
     /// The Shadow-style hand (catch tasks; its `solver` table is not used there, `catch.physics` is).
     pub hand: HandConfig,
@@ -83,10 +83,22 @@ impl EnvConfig {
         }
     }
 
+    /// Checks that a vector of `count` envs, its size set by the config key `size_key` (`train.num_envs`,
+    /// `eval.num_envs`), covers every selected object of a catch task (`objects.envs_per_object`); always fine for
+    /// the other envs.
+    pub fn check_vector_size(&self, size_key: &str, count: usize) -> Result<(), ConfigError> {
+        if Task::from_id(&self.id).is_some() {
+            self.objects.check_vector_size(size_key, count)
+        } else {
+            Ok(())
+        }
+    }
+
     /// Builds environment number `index` of a vector of `count` (the index lets multi-object tasks assign an
-    /// object per environment).
+    /// object per environment; a catch vector must cover every selected object, [`EnvConfig::check_vector_size`]).
     pub fn build(&self, index: usize, count: usize) -> Result<Box<dyn Env>, ConfigError> {
         self.validate()?;
+        self.check_vector_size("the number of envs (train.num_envs / eval.num_envs)", count)?;
         match self.id.as_str() {
             "pendulum" => Ok(Box::new(Pendulum::new(self.pendulum.clone()))),
             id if Task::from_id(id).is_some() => {
@@ -112,5 +124,79 @@ impl EnvConfig {
             task: Task::from_id(id).unwrap_or_default(),
             ..self.catch.clone()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_task_is_named_once_by_env_id() {
+        let cfg: EnvConfig = toml::from_str("id = \"under2overarm\"").expect("parse");
+        assert_eq!(cfg.catch_config("under2overarm").task, Task::Under2Overarm);
+        let text = toml::to_string(&cfg).expect("serialise");
+        assert!(text.contains("id = \"under2overarm\""), "{text}");
+        assert!(!text.contains("task"), "no second task key: {text}");
+        assert_eq!(toml::from_str::<EnvConfig>(&text).expect("reparse"), cfg);
+        let e = toml::from_str::<EnvConfig>("id = \"under2overarm\"\n[catch]\ntask = \"overarm\"")
+            .expect_err("a second task key is rejected")
+            .to_string();
+        assert!(e.contains("task"), "{e}");
+    }
+
+    #[test]
+    fn a_catch_vector_covers_every_selected_object() {
+        let mut cfg = EnvConfig {
+            id: "underarm".into(),
+            ..EnvConfig::default()
+        };
+        cfg.check_vector_size("train.num_envs", 9)
+            .expect("9 envs, 9 objects");
+        cfg.check_vector_size("train.num_envs", 64)
+            .expect("blocks of 7 or 8");
+        let e = cfg
+            .check_vector_size("train.num_envs", 8)
+            .expect_err("one object dropped");
+        assert_eq!(e.key, "train.num_envs");
+        assert!(e.message.contains("at least 9"), "{e}");
+        assert!(
+            cfg.build(0, 8).is_err(),
+            "build refuses a vector that drops an object"
+        );
+        cfg.objects.envs_per_object = 32;
+        cfg.check_vector_size("eval.num_envs", 288).expect("9 x 32");
+        let e = cfg
+            .check_vector_size("eval.num_envs", 64)
+            .expect_err("contradiction");
+        assert_eq!(e.key, "eval.num_envs");
+        assert!(
+            e.message.contains("env.objects.envs_per_object = 32") && e.message.contains("288"),
+            "{e}"
+        );
+        let pendulum = EnvConfig::default();
+        pendulum
+            .check_vector_size("train.num_envs", 1)
+            .expect("no objects");
+    }
+
+    #[test]
+    fn envs_per_object_assigns_blocks_of_that_size() {
+        let objects = ObjectsConfig {
+            envs_per_object: 3,
+            only: vec!["apple".into(), "poker".into()],
+            ..ObjectsConfig::default()
+        };
+        let slots: Vec<Option<usize>> = (0..7).map(|i| objects.selection_slot(i, 6)).collect();
+        assert_eq!(
+            slots,
+            vec![Some(0), Some(0), Some(0), Some(1), Some(1), Some(1), None]
+        );
+        let auto = ObjectsConfig {
+            envs_per_object: 0,
+            ..objects
+        };
+        let slots: Vec<Option<usize>> = (0..5).map(|i| auto.selection_slot(i, 5)).collect();
+        assert_eq!(slots, vec![Some(0), Some(0), Some(0), Some(1), Some(1)]);
     }
 }

@@ -43,17 +43,28 @@ pub fn shared_assets(
     Ok((model, catalog))
 }
 
-/// The catalog index of the object env `index` of `count` gets: contiguous balanced blocks over the selected
-/// objects (`objects.split`, `objects.only`), so env `e` gets selected object `⌊e·n / count⌋`.
-pub fn object_for_env(catalog: &ObjectCatalog, index: usize, count: usize) -> CatchResult<usize> {
+/// The catalog index of the object env `index` of a vector of `count` gets ([`ObjectsConfig::selection_slot`]:
+/// blocks of `objects.envs_per_object` envs when set, else contiguous balanced blocks over the selected objects).
+/// Whether the vector covers every object is checked by `EnvConfig::check_vector_size`, not here (a single env
+/// drawn for a picture is fine).
+pub fn object_for_env(
+    catalog: &ObjectCatalog,
+    objects: &ObjectsConfig,
+    index: usize,
+    count: usize,
+) -> CatchResult<usize> {
     let selected = catalog.selected();
-    let count = count.max(index + 1);
-    // The arithmetic of `objects::assign_blocks`, for one env (that function warns on every call when there are
-    // fewer envs than objects).
-    selected
-        .get(index * selected.len() / count)
+    objects
+        .selection_slot(index, count)
+        .and_then(|slot| selected.get(slot))
         .copied()
-        .ok_or_else(|| CatchError::Input("the object selection is empty".into()))
+        .ok_or_else(|| {
+            CatchError::Input(format!(
+                "env {index} of {count}: no object for it ({} selected, envs_per_object {})",
+                selected.len(),
+                objects.envs_per_object
+            ))
+        })
 }
 
 /// Builds env `index` of `count` for `cfg`: shared hand model and catalog, object by [`object_for_env`], initial
@@ -66,7 +77,7 @@ pub fn build_catch_env(
     count: usize,
 ) -> CatchResult<CatchEnv> {
     let (model, catalog) = shared_assets(hand, objects)?;
-    let k = object_for_env(&catalog, index, count)?;
+    let k = object_for_env(&catalog, objects, index, count)?;
     let object = &catalog.objects()[k];
     CatchEnv::new(cfg, &model, hand, object, objects, index as u64)
 }

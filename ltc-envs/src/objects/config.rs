@@ -158,7 +158,11 @@ pub struct ObjectsConfig {
     pub split: SplitSelection,
     /// Restrict to these objects of the selected split (evaluate one object alone); empty = the whole split.
     pub only: Vec<String>,
-    /// Environments per object in META training/evaluation (paper: 256, 64 for Abreast).
+    /// Environments per object of a vector (training or evaluation): every selected object gets this many envs, in
+    /// contiguous blocks in object order, and the vector must have exactly `selected objects × envs_per_object`
+    /// envs (`train.num_envs`, `eval.num_envs`). Default 0: derived from the vector's size, which must then be at
+    /// least the number of selected objects (blocks of `⌊n_envs/n_objects⌋` or one more). The paper: 256 (64 for
+    /// Abreast).
     pub envs_per_object: usize,
     /// Surface points sampled per object for the shape feature.
     pub feature_points: usize,
@@ -185,7 +189,7 @@ impl Default for ObjectsConfig {
             test: default_names(Split::Test),
             split: SplitSelection::Train,
             only: Vec::new(),
-            envs_per_object: 256,
+            envs_per_object: 0,
             feature_points: 2048,
             feature_seed: 0,
             randomization: RandomizationConfig::default(),
@@ -342,12 +346,70 @@ impl ObjectsConfig {
                 "has fewer than 2 objects; allowed: >= 2 (the shape-feature PCA is fitted on them)",
             ));
         }
-        check_range("objects.envs_per_object", self.envs_per_object, 1, 65_536)?;
+        check_range("objects.envs_per_object", self.envs_per_object, 0, 65_536)?;
         check_range("objects.feature_points", self.feature_points, 64, 1_000_000)?;
         check_range("objects.angular_damping", self.angular_damping, 0.0, 100.0)?;
         check_range("objects.linear_damping", self.linear_damping, 0.0, 100.0)?;
         self.randomization.validate()?;
         self.disturbance.validate()
+    }
+
+    /// Checks that a vector of `num_envs` envs (its size set by the config key `size_key`, e.g. `train.num_envs`)
+    /// gives every selected object at least one env, and exactly `envs_per_object` when that is set. The error
+    /// names both keys and the allowed sizes.
+    pub fn check_vector_size(&self, size_key: &str, num_envs: usize) -> Result<(), ConfigError> {
+        let n = self.selected_names().len();
+        let split = format!(
+            "the {n} selected objects (split `{}`{})",
+            self.split_names_label(),
+            if self.only.is_empty() { "" } else { ", `only`" }
+        );
+        if self.envs_per_object > 0 {
+            let want = n * self.envs_per_object;
+            if num_envs != want {
+                return Err(ConfigError::new(
+                    size_key,
+                    format!(
+                        "is {num_envs}, but `env.objects.envs_per_object = {}` with {split} needs {want} envs; \
+                         allowed: {size_key} = {want}, or change env.objects.envs_per_object (0 derives it)",
+                        self.envs_per_object
+                    ),
+                ));
+            }
+        } else if num_envs < n {
+            return Err(ConfigError::new(
+                size_key,
+                format!(
+                    "is {num_envs}: too few envs for {split}, so some would never be used; allowed: at least {n} \
+                     (a multiple of {n} gives every object the same number), or fewer objects via env.objects.only"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Position in the selection of the object env `index` of a vector of `num_envs` gets: `index /
+    /// envs_per_object` when set, else contiguous balanced blocks `⌊index·n / num_envs⌋`. `None` when `index` is
+    /// outside the vector or the selection is empty.
+    pub fn selection_slot(&self, index: usize, num_envs: usize) -> Option<usize> {
+        let n = self.selected_names().len();
+        if index >= num_envs || n == 0 {
+            return None;
+        }
+        let slot = if self.envs_per_object > 0 {
+            index / self.envs_per_object
+        } else {
+            index * n / num_envs
+        };
+        (slot < n).then_some(slot)
+    }
+
+    fn split_names_label(&self) -> &'static str {
+        match self.split {
+            SplitSelection::Train => "train",
+            SplitSelection::Test => "test",
+            SplitSelection::All => "all",
+        }
     }
 
     /// Names of the selected split, before `only` (training objects first for `all`).
