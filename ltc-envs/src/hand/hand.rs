@@ -21,7 +21,9 @@ use rapier3d_mjcf::MjcfMultibodyOptions;
 
 use super::config::{BaseMode, HandConfig, ServoModel};
 use super::error::{HandError, HandResult, OrStale};
-use super::model::{ActuatorSpec, HandModel, NUM_ACTUATORS, NUM_FINGERTIPS, NUM_JOINTS};
+use super::model::{
+    ActuatorSpec, HandModel, NUM_ACTUATORS, NUM_FINGERTIPS, NUM_JOINTS, actions_to_targets,
+};
 use super::sensing::{Wrench, contact_wrench};
 
 /// Mutable borrows of the rapier sets a hand is inserted into.
@@ -277,34 +279,16 @@ impl Hand {
         (mass, inertia)
     }
 
-    /// Sets the 20 actuator targets from actions in [−1, 1] (§6.3 order):
-    /// `target = lower + (a + 1)/2 · (upper − lower)` over the `ctrlrange`, then clamped to [`ActuatorSpec::clamp`].
-    /// Non-finite actions count as 0.
+    /// Sets the 20 actuator targets from actions (§6.3 order) with [`actions_to_targets`]: each action clipped to
+    /// [−1, 1], `target = lower + (a + 1)/2 · (upper − lower)` over the `ctrlrange`, clamped to
+    /// [`ActuatorSpec::clamp`]. A non-finite action is an error.
     pub fn set_actions(
         &mut self,
         actions: &[Real],
         bodies: &mut RigidBodySet,
         multibody_joints: &mut MultibodyJointSet,
     ) -> HandResult<()> {
-        if actions.len() != NUM_ACTUATORS {
-            return Err(HandError::Input(format!(
-                "expected {NUM_ACTUATORS} actions, got {}",
-                actions.len()
-            )));
-        }
-        let targets: Vec<Real> = self
-            .actuators
-            .iter()
-            .zip(actions)
-            .map(|(s, &a)| {
-                let a = if a.is_finite() {
-                    a.clamp(-1.0, 1.0)
-                } else {
-                    0.0
-                };
-                s.lower + 0.5 * (a + 1.0) * (s.upper - s.lower)
-            })
-            .collect();
+        let targets = actions_to_targets(&self.actuators, actions)?;
         self.set_joint_targets(&targets, bodies, multibody_joints)
     }
 
@@ -568,5 +552,41 @@ impl Hand {
     /// The five distal link bodies (ff, mf, rf, lf, th).
     pub fn fingertip_bodies(&self) -> &[RigidBodyHandle; NUM_FINGERTIPS] {
         &self.distal
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::{HandScene, SceneKind};
+
+    /// The hand's targets are the model's mapping of the same actions (one function), out-of-range actions clip,
+    /// and a non-finite action is an error that leaves the targets as they were.
+    #[test]
+    fn set_actions_targets_are_the_models_mapping() {
+        let model = HandModel::load(None).expect("embedded hand");
+        let mut scene =
+            HandScene::new(&model, &HandConfig::default(), SceneKind::OneHand).expect("scene");
+        let actions: Vec<Real> = (0..NUM_ACTUATORS)
+            .map(|i| -1.7 + 3.4 * i as Real / (NUM_ACTUATORS - 1) as Real)
+            .collect();
+        let w = &mut scene.world;
+        scene.hands[0]
+            .set_actions(&actions, &mut w.bodies, &mut w.multibody_joints)
+            .expect("set");
+        let expected = model.action_to_targets(&actions).expect("targets");
+        assert_eq!(scene.hands[0].joint_targets(), expected.as_slice());
+        for (s, t) in model.actuators().iter().zip(&expected) {
+            assert!(*t >= s.clamp[0] && *t <= s.clamp[1], "{}: {t}", s.name);
+        }
+        let mut bad = actions.clone();
+        bad[4] = Real::NAN;
+        assert!(
+            scene.hands[0]
+                .set_actions(&bad, &mut w.bodies, &mut w.multibody_joints)
+                .is_err()
+        );
+        assert!(model.action_to_targets(&bad).is_err());
+        assert_eq!(scene.hands[0].joint_targets(), expected.as_slice());
     }
 }

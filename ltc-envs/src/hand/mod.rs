@@ -26,7 +26,7 @@ pub use fk::fingertip_sites_forearm;
 pub use hand::{FingertipState, Hand, RapierSets};
 pub use model::{
     ActuatorSpec, EMBEDDED_HAND_XML, FINGERTIP_BODIES, FINGERTIP_SITES, HandModel, NUM_ACTUATORS,
-    NUM_FINGERTIPS, NUM_JOINTS,
+    NUM_FINGERTIPS, NUM_JOINTS, actions_to_targets,
 };
 pub use scene::{HandScene, SceneKind, hand_groups};
 pub use sensing::{Wrench, contact_wrench};

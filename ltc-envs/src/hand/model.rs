@@ -209,28 +209,44 @@ impl HandModel {
         self.root_in_base
     }
 
-    /// Maps 20 actions in [−1, 1] to joint targets: `lower + (a + 1)/2 · (upper − lower)`, clamped to the range.
+    /// Maps 20 actions to joint targets with [`actions_to_targets`].
     pub fn action_to_targets(&self, actions: &[Real]) -> HandResult<Vec<Real>> {
-        if actions.len() != NUM_ACTUATORS {
-            return Err(HandError::Input(format!(
-                "expected {NUM_ACTUATORS} actions, got {}",
-                actions.len()
-            )));
-        }
-        Ok(self
-            .actuators
-            .iter()
-            .zip(actions)
-            .map(|(s, &a)| {
-                let a = if a.is_finite() {
-                    a.clamp(-1.0, 1.0)
-                } else {
-                    0.0
-                };
-                (s.lower + 0.5 * (a + 1.0) * (s.upper - s.lower)).clamp(s.clamp[0], s.clamp[1])
-            })
-            .collect())
+        actions_to_targets(&self.actuators, actions)
     }
+}
+
+impl ActuatorSpec {
+    /// The target of action `a`: `a` clipped to [−1, 1], mapped to `lower + (a + 1)/2 · (upper − lower)` over the
+    /// `ctrlrange`, then clamped to [`ActuatorSpec::clamp`].
+    pub fn target_of(&self, a: Real) -> Real {
+        let a = a.clamp(-1.0, 1.0);
+        (self.lower + 0.5 * (a + 1.0) * (self.upper - self.lower))
+            .clamp(self.clamp[0], self.clamp[1])
+    }
+}
+
+/// The targets of 20 actions, one per actuator ([`ActuatorSpec::target_of`]); the one mapping used by
+/// [`HandModel::action_to_targets`] and [`Hand::set_actions`](super::Hand::set_actions). A wrong count or a
+/// non-finite action is an error.
+pub fn actions_to_targets(actuators: &[ActuatorSpec], actions: &[Real]) -> HandResult<Vec<Real>> {
+    if actions.len() != NUM_ACTUATORS || actuators.len() != NUM_ACTUATORS {
+        return Err(HandError::Input(format!(
+            "expected {NUM_ACTUATORS} actions for {NUM_ACTUATORS} actuators, got {} for {}",
+            actions.len(),
+            actuators.len()
+        )));
+    }
+    if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
+        return Err(HandError::Input(format!(
+            "action {i} is {}; actions must be finite",
+            actions[i]
+        )));
+    }
+    Ok(actuators
+        .iter()
+        .zip(actions)
+        .map(|(s, &a)| s.target_of(a))
+        .collect())
 }
 
 /// The range of every joint such that the joints coupled to it (`q2 = coeff·q1 + offset`) stay inside their own
