@@ -19,7 +19,7 @@ use super::features::{
     GeometricDescriptor, ShapeClass, ShapeEncoder, ShapeFeatures, fit_shape_features,
     sample_surface,
 };
-use super::geometry::{bounds, hulls, shape_from_hulls, surface_of_hulls};
+use super::geometry::{bounds, hulls, recentre, shape_from_hulls, surface_of_hulls};
 use super::mesh::load_model_pieces;
 use super::randomization::ObjectParams;
 use super::table::{Split, find_spec, known_names};
@@ -41,9 +41,8 @@ pub struct CatalogObject {
     pub source: ObjectSource,
     /// The collision mesh read (mesh source only).
     pub path: Option<PathBuf>,
-    /// Collider shape at scale 1: one convex hull or a compound of convex hulls, in the model's own frame: the body
-    /// origin is the collection model's origin (the fruits': at their bottom, `ObjectSpec::bbox_centre_mm`), the
-    /// point the authors' start and goal poses, the observed object position and the reward refer to.
+    /// Collider shape at scale 1: one convex hull or a compound of convex hulls, centred at its bounding-box centre
+    /// (the collection's fruit meshes have their origin at the bottom; the catalog re-centres them).
     pub shape: SharedShape,
     /// Bounding-box extents along x, y, z at scale 1, metres.
     pub extents: [f32; 3],
@@ -164,19 +163,12 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
     })?;
     match cfg.source {
         ObjectSource::Embedded => {
-            // Built centred on the bounding box; moved so that the body origin is the model's own origin.
-            let (mut pieces, mut capsules) = embedded_object(spec);
-            let shift = Vector::from_array(spec.bbox_centre_mm) * 1e-3;
-            pieces.iter_mut().flatten().for_each(|p| *p += shift);
-            for c in capsules.iter_mut().flatten() {
-                c.segment.a += shift;
-                c.segment.b += shift;
-            }
+            let (pieces, capsules) = embedded_object(spec);
             Ok((pieces, capsules, spec.model.to_string(), None))
         }
         ObjectSource::Dir => {
-            // The mesh as read: its origin is the model's.
-            let (pieces, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
+            let (mut pieces, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
+            recentre(&mut pieces);
             let capsules = vec![None; pieces.len()];
             Ok((
                 pieces,

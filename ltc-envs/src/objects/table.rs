@@ -43,10 +43,6 @@ pub struct ObjectSpec {
     pub default_split: Split,
     /// Collision-mesh bounding-box extents along x, y, z in millimetres (§8.2).
     pub extents_mm: [f32; 3],
-    /// Centre of that bounding box in the model's own frame, millimetres (§8.2): the model origin, to which the
-    /// authors' start and goal poses refer, is at minus this from the box centre (the fruits' origins sit at their
-    /// bottom, e.g. the apple's 36 mm below its centre).
-    pub bbox_centre_mm: [f32; 3],
 }
 
 const fn spec(
@@ -54,158 +50,51 @@ const fn spec(
     model: &'static str,
     default_split: Split,
     extents_mm: [f32; 3],
-    bbox_centre_mm: [f32; 3],
 ) -> ObjectSpec {
     ObjectSpec {
         name,
         model,
         default_split,
         extents_mm,
-        bbox_centre_mm,
     }
 }
 
 /// All 20 objects, the training objects first, then the test objects.
 pub const OBJECT_SPECS: [ObjectSpec; 20] = [
-    spec(
-        "apple",
-        "plastic_apple",
-        Split::Train,
-        [77.0, 77.0, 73.0],
-        [1.0, -3.0, 36.0],
-    ),
+    spec("apple", "plastic_apple", Split::Train, [77.0, 77.0, 73.0]),
     spec(
         "banana",
         "plastic_banana",
         Split::Train,
         [197.0, 75.0, 37.0],
-        [-3.0, -15.0, 0.0],
     ),
-    spec(
-        "poker",
-        "poker_1",
-        Split::Train,
-        [92.0, 61.0, 22.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "pear",
-        "plastic_pear",
-        Split::Train,
-        [67.0, 100.0, 66.0],
-        [-33.0, 18.0, 33.0],
-    ),
-    spec(
-        "peach",
-        "plastic_peach",
-        Split::Train,
-        [63.0, 64.0, 59.0],
-        [-15.0, 6.0, 29.0],
-    ),
-    spec(
-        "mug",
-        "mug",
-        Split::Train,
-        [118.0, 94.0, 82.0],
-        [0.0, 1.0, 0.0],
-    ),
-    spec(
-        "pie",
-        "orion_pie",
-        Split::Train,
-        [119.0, 61.0, 97.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "sugar",
-        "suger_3",
-        Split::Train,
-        [38.0, 33.0, 92.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "pen",
-        "blue_marker",
-        Split::Train,
-        [145.0, 17.0, 17.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "stapler",
-        "stapler_1",
-        Split::Test,
-        [64.0, 29.0, 44.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "scissors",
-        "scissors",
-        Split::Test,
-        [97.0, 202.0, 16.0],
-        [10.0, 36.0, 7.0],
-    ),
-    spec(
-        "washer",
-        "blue_moon",
-        Split::Test,
-        [96.0, 57.0, 252.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "bowl",
-        "bowl",
-        Split::Test,
-        [162.0, 161.0, 56.0],
-        [0.0, 0.0, 0.0],
-    ),
+    spec("poker", "poker_1", Split::Train, [92.0, 61.0, 22.0]),
+    spec("pear", "plastic_pear", Split::Train, [67.0, 100.0, 66.0]),
+    spec("peach", "plastic_peach", Split::Train, [63.0, 64.0, 59.0]),
+    spec("mug", "mug", Split::Train, [118.0, 94.0, 82.0]),
+    spec("pie", "orion_pie", Split::Train, [119.0, 61.0, 97.0]),
+    spec("sugar", "suger_3", Split::Train, [38.0, 33.0, 92.0]),
+    spec("pen", "blue_marker", Split::Train, [145.0, 17.0, 17.0]),
+    spec("stapler", "stapler_1", Split::Test, [64.0, 29.0, 44.0]),
+    spec("scissors", "scissors", Split::Test, [97.0, 202.0, 16.0]),
+    spec("washer", "blue_moon", Split::Test, [96.0, 57.0, 252.0]),
+    spec("bowl", "bowl", Split::Test, [162.0, 161.0, 56.0]),
     spec(
         "strawberry",
         "plastic_strawberry",
         Split::Test,
         [46.0, 46.0, 46.0],
-        [-1.0, 16.0, 23.0],
     ),
-    spec(
-        "lemon",
-        "plastic_lemon",
-        Split::Test,
-        [61.0, 59.0, 54.0],
-        [-11.0, 22.0, 26.0],
-    ),
-    spec(
-        "orange",
-        "plastic_orange",
-        Split::Test,
-        [66.0, 68.0, 66.0],
-        [-6.0, -17.0, 32.0],
-    ),
-    spec(
-        "cup",
-        "blue_cup",
-        Split::Test,
-        [107.0, 82.0, 68.0],
-        [12.0, 0.0, 3.0],
-    ),
-    spec(
-        "plate",
-        "blue_plate",
-        Split::Test,
-        [186.0, 186.0, 26.0],
-        [0.0, 0.0, 0.0],
-    ),
-    spec(
-        "fork",
-        "fork",
-        Split::Test,
-        [198.0, 28.0, 16.0],
-        [0.0, 1.0, 0.0],
-    ),
+    spec("lemon", "plastic_lemon", Split::Test, [61.0, 59.0, 54.0]),
+    spec("orange", "plastic_orange", Split::Test, [66.0, 68.0, 66.0]),
+    spec("cup", "blue_cup", Split::Test, [107.0, 82.0, 68.0]),
+    spec("plate", "blue_plate", Split::Test, [186.0, 186.0, 26.0]),
+    spec("fork", "fork", Split::Test, [198.0, 28.0, 16.0]),
     spec(
         "remote",
         "remote_controller_1",
         Split::Test,
         [158.0, 50.0, 23.0],
-        [0.0, 0.0, 0.0],
     ),
 ];
 
