@@ -67,6 +67,7 @@ pub struct EvalArgs {
 /// A policy that does not learn: zero or uniformly random actions.
 struct Reference {
     kind: PolicyKind,
+    obs_dim: usize,
     low: Vec<f32>,
     high: Vec<f32>,
     rng: SeedStream,
@@ -80,7 +81,7 @@ impl Agent for Reference {
         }
     }
     fn act(&mut self, obs: &[f32], _mode: ActMode) -> CoreResult<Vec<f32>> {
-        let rows = obs.len() / self.low.len().max(1);
+        let rows = obs.len() / self.obs_dim.max(1);
         let mut out = Vec::with_capacity(rows * self.low.len());
         for _ in 0..rows {
             for (&l, &h) in self.low.iter().zip(&self.high) {
@@ -231,6 +232,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         }
         None => Box::new(Reference {
             kind: args.policy.unwrap_or(PolicyKind::Zero),
+            obs_dim: env.spec().obs_dim,
             low: env.spec().act_low.clone(),
             high: env.spec().act_high.clone(),
             rng: rng_for(args.seed, "reference-policy", 0),

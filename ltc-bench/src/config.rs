@@ -51,11 +51,17 @@ impl ExperimentConfig {
         self.env.validate()?;
         self.train.validate()?;
         self.eval.validate()?;
+        self.algo.validate()
+    }
+
+    /// Checks that the training and evaluation vectors fit the env (for the catch tasks: every selected object
+    /// gets envs, `env.objects.envs_per_object` holds). Part of loading a file to run, not of commands that read
+    /// only `[env]`.
+    pub fn check_vectors(&self) -> Result<(), ConfigError> {
         self.env
             .check_vector_size("train.num_envs", self.train.num_envs)?;
         self.env
-            .check_vector_size("eval.num_envs", self.eval.num_envs)?;
-        self.algo.validate()
+            .check_vector_size("eval.num_envs", self.eval.num_envs)
     }
 }
 
@@ -181,6 +187,7 @@ fn load_table(path: &Path, sets: &[String], require: bool) -> Result<ExperimentC
     let cfg: ExperimentConfig = serde_path_to_error::deserialize(toml::Value::Table(table))
         .map_err(|e| InputError::new(&file, describe(e)))?;
     cfg.validate()
+        .and_then(|()| if require { cfg.check_vectors() } else { Ok(()) })
         .map_err(|e| InputError::new(&file, e.to_string()))?;
     Ok(cfg)
 }

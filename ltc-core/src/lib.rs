@@ -35,7 +35,8 @@ pub use error::{CoreError, CoreResult};
 pub use fsutil::{write_atomic, write_atomic_with};
 pub use recorder::{CsvRecorder, MemoryRecorder, Record, Recorder, Value};
 pub use replay::{
-    ReplayBuffer, ReplayParts, ReplaySample, available_memory_bytes, check_replay_fits, replay_bytes,
+    ReplayBuffer, ReplayParts, ReplaySample, available_memory_bytes, check_replay_fits,
+    replay_bytes,
 };
 pub use seed::{SeedStream, derive_seed, rng_for};
 pub use stats::RunningMeanStd;
