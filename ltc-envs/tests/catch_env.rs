@@ -84,7 +84,7 @@ fn soak_check(
     if let Some(s) = out.info.scalars.iter().find(|s| !s.1.is_finite()) {
         return Err(format!("info scalar {} = {}", s.0, s.1));
     }
-    if !(object_speed <= OBJECT_SPEED_LIMIT) {
+    if object_speed.is_nan() || object_speed > OBJECT_SPEED_LIMIT {
         return Err(format!("object speed {object_speed} m/s"));
     }
     Ok(())

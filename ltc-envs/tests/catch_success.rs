@@ -109,6 +109,6 @@ fn success_by_return_needs_a_catch_on_every_task() {
             bad.push(task.id());
         }
     }
-    println!("{}", rows.join("\n"));
+    eprintln!("{}", rows.join("\n"));
     assert!(bad.is_empty(), "{bad:?}\n{}", rows.join("\n"));
 }

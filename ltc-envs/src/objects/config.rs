@@ -396,11 +396,9 @@ impl ObjectsConfig {
         if index >= num_envs || n == 0 {
             return None;
         }
-        let slot = if self.envs_per_object > 0 {
-            index / self.envs_per_object
-        } else {
-            index * n / num_envs
-        };
+        let slot = index
+            .checked_div(self.envs_per_object)
+            .unwrap_or(index * n / num_envs);
         (slot < n).then_some(slot)
     }
 
