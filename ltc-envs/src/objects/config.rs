@@ -398,7 +398,7 @@ impl ObjectsConfig {
         }
         let slot = index
             .checked_div(self.envs_per_object)
-            .unwrap_or(index * n / num_envs);
+            .unwrap_or_else(|| index * n / num_envs);
         (slot < n).then_some(slot)
     }
 
