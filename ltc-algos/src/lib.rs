@@ -10,7 +10,9 @@ mod registry;
 pub mod runner;
 
 pub use checkpoint::{load_json, save_json};
-pub use registry::{AlgoConfig, AlgoEntry, algo_entries, build_agent, estimator_entries};
+pub use registry::{
+    AlgoConfig, AlgoEntry, algo_entries, build_agent, estimator_entries, register_estimator,
+};
 pub use runner::{
     EvalResult, PhaseTimes, Progress, RunHooks, RunSettings, RunState, TrainOutcome, VariantEval,
     collect_rollout, evaluate, load_run_state, resume_from, summarize, timed_update, train,

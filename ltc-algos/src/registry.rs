@@ -1,21 +1,28 @@
-//! `[algo]`: which algorithm a run uses, its hyperparameter tables, and `build_agent`.
+//! `[algo]`: which algorithm a run uses, its hyperparameter tables, `build_agent`, and the advantage-estimator
+//! registry (the built-in estimators plus those a downstream crate adds with [`register_estimator`]).
+
+use std::sync::Mutex;
 
 use ltc_core::{
-    Agent, ConfigError, EnvSpec, EstimatorEntry, build_estimator, estimator_names,
+    Agent, ConfigError, EnvSpec, EstimatorEntry, EstimatorParams, build_estimator, estimator_names,
     registered_estimators,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::ltc::{LtcAgent, LtcConfig, ltc_estimator_entries};
 use crate::ppo::{PpoAgent, PpoConfig};
 
-/// `[algo]`: the algorithm's name and one table per algorithm (only the named one is used).
+/// `[algo]`: the algorithm's name and its tables. `ppo` uses `[algo.ppo]`; `ltc` uses `[algo.ppo]` (LTC is PPO
+/// with a different advantage) and `[algo.ltc]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AlgoConfig {
     /// Algorithm name; `ltc-bench list` shows the allowed values.
     pub name: String,
-    /// PPO's hyperparameters (`[algo.ppo]`).
+    /// PPO's hyperparameters (`[algo.ppo]`), also LTC's.
     pub ppo: PpoConfig,
+    /// LTC's own keys (`[algo.ltc]`): β1–β3, the Lyapunov critic, the intrinsic advantage.
+    pub ltc: LtcConfig,
 }
 
 impl Default for AlgoConfig {
@@ -23,8 +30,29 @@ impl Default for AlgoConfig {
         Self {
             name: "ppo".into(),
             ppo: PpoConfig::default(),
+            ltc: LtcConfig::default(),
         }
     }
+}
+
+/// Estimators registered at run time by [`register_estimator`].
+static USER_ESTIMATORS: Mutex<Vec<EstimatorEntry>> = Mutex::new(Vec::new());
+
+/// Adds an advantage estimator that configs can then select by name (`algo.ppo.advantage_estimator`), without
+/// editing this crate: call it before loading the config (for example first thing in `main`). An error when the
+/// name is already taken.
+pub fn register_estimator(entry: EstimatorEntry) -> Result<(), ConfigError> {
+    if estimator_entries().iter().any(|e| e.name == entry.name) {
+        return Err(ConfigError::new(
+            "algo.ppo.advantage_estimator",
+            format!("an estimator called `{}` is already registered", entry.name),
+        ));
+    }
+    USER_ESTIMATORS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .push(entry);
+    Ok(())
 }
 
 /// A known algorithm.
@@ -38,15 +66,72 @@ pub struct AlgoEntry {
 
 /// Every algorithm this crate can build.
 pub fn algo_entries() -> Vec<AlgoEntry> {
-    vec![AlgoEntry {
-        name: "ppo",
-        description: "PPO with clipped surrogate and GAE (Schulman et al. 2017)",
-    }]
+    vec![
+        AlgoEntry {
+            name: "ppo",
+            description: "PPO with clipped surrogate and GAE (Schulman et al. 2017)",
+        },
+        AlgoEntry {
+            name: "ltc",
+            description: "LTC: PPO with a learned Lyapunov critic and the hybrid advantage (paper §5)",
+        },
+    ]
 }
 
-/// Every advantage estimator: the core ones and this crate's.
+/// Every advantage estimator: the core ones, LTC's, and those added with [`register_estimator`].
 pub fn estimator_entries() -> Vec<EstimatorEntry> {
-    registered_estimators()
+    let mut all = registered_estimators();
+    all.extend(ltc_estimator_entries());
+    all.extend(
+        USER_ESTIMATORS
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .iter()
+            .copied(),
+    );
+    all
+}
+
+/// The estimator parameters an agent of `cfg` supplies at the start of a run (LTC: k = `k_start`; the control
+/// period is not known before the env is, so a placeholder 1 s stands in for validation).
+fn validation_params(cfg: &AlgoConfig) -> EstimatorParams {
+    let ppo = crate::ppo::estimator_params(&cfg.ppo);
+    if cfg.name == "ltc" {
+        crate::ltc::ltc_config_params(ppo, &cfg.ltc, cfg.ltc.lyapunov.k_start, 1.0)
+    } else {
+        ppo
+    }
+}
+
+/// Checks that the configured estimator exists and can be built from what the configured agent supplies.
+fn check_estimator(cfg: &AlgoConfig) -> Result<(), ConfigError> {
+    let key = "algo.ppo.advantage_estimator";
+    let entries = estimator_entries();
+    let name = &cfg.ppo.advantage_estimator;
+    if !entries.iter().any(|e| &e.name == name) {
+        return Err(ConfigError::new(
+            key,
+            format!(
+                "unknown estimator `{name}`; allowed: {}",
+                estimator_names(&entries)
+            ),
+        ));
+    }
+    if cfg.name == "ltc" && name == "gae" {
+        return Err(ConfigError::new(
+            key,
+            "algo.name = \"ltc\" with estimator `gae` would ignore algo.ltc (β, the Lyapunov critic); \
+             choose `hybrid` (or `lyapunov`, `intrinsic`), or algo.name = \"ppo\" for GAE",
+        ));
+    }
+    build_estimator(&entries, name, &validation_params(cfg))
+        .map(|_| ())
+        .map_err(|e| {
+            ConfigError::new(
+                key,
+                format!("`{name}` for algo.name = \"{}\": {e}", cfg.name),
+            )
+        })
 }
 
 fn unknown_algo(name: &str) -> ConfigError {
@@ -67,21 +152,12 @@ impl AlgoConfig {
         match self.name.as_str() {
             "ppo" => {
                 self.ppo.validate("algo.ppo")?;
-                let entries = estimator_entries();
-                if !entries
-                    .iter()
-                    .any(|e| e.name == self.ppo.advantage_estimator)
-                {
-                    return Err(ConfigError::new(
-                        "algo.ppo.advantage_estimator",
-                        format!(
-                            "unknown estimator `{}`; allowed: {}",
-                            self.ppo.advantage_estimator,
-                            estimator_names(&entries)
-                        ),
-                    ));
-                }
-                Ok(())
+                check_estimator(self)
+            }
+            "ltc" => {
+                self.ppo.validate("algo.ppo")?;
+                self.ltc.validate("algo.ltc")?;
+                check_estimator(self)
             }
             other => Err(unknown_algo(other)),
         }
@@ -96,18 +172,19 @@ pub fn build_agent(
     seed: u64,
 ) -> Result<Box<dyn Agent>, ConfigError> {
     cfg.validate()?;
+    let est = build_estimator(
+        &estimator_entries(),
+        &cfg.ppo.advantage_estimator,
+        &validation_params(cfg),
+    )
+    .map_err(|e| ConfigError::new("algo.ppo.advantage_estimator", e.to_string()))?;
+    let ppo = PpoAgent::new(cfg.ppo.clone(), spec, num_envs, est, seed);
     match cfg.name.as_str() {
-        "ppo" => {
-            let params = crate::ppo::estimator_params(&cfg.ppo);
-            let est = build_estimator(&estimator_entries(), &cfg.ppo.advantage_estimator, &params)
-                .map_err(|e| ConfigError::new("algo.ppo.advantage_estimator", e.to_string()))?;
-            Ok(Box::new(PpoAgent::new(
-                cfg.ppo.clone(),
-                spec,
-                num_envs,
-                est,
-                seed,
-            )))
+        "ppo" => Ok(Box::new(ppo)),
+        "ltc" => {
+            let agent = LtcAgent::new(ppo, cfg.ltc.clone(), spec, seed)
+                .map_err(|e| ConfigError::new("algo.ltc", e.to_string()))?;
+            Ok(Box::new(agent))
         }
         other => Err(unknown_algo(other)),
     }

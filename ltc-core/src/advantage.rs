@@ -119,8 +119,28 @@ pub struct EstimatorParams {
     pub gamma: f32,
     /// GAE's λ.
     pub gae_lambda: f32,
-    /// Further named coefficients (for example `beta1`, `beta2`, `beta3` of LTC's hybrid advantage).
+    /// Further named coefficients the agent supplies (LTC: `beta1`, `beta2`, `beta3`, `lyapunov_alpha`,
+    /// `lyapunov_k`, `control_dt`, `intrinsic_k`; PPO: none).
     pub coefficients: Vec<(String, f32)>,
+}
+
+impl EstimatorParams {
+    /// The coefficient called `name`; an error naming it when the agent did not supply it (an estimator that
+    /// needs LTC's coefficients, selected for an agent that has none).
+    pub fn coefficient(&self, name: &str) -> CoreResult<f32> {
+        self.coefficients
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+            .ok_or_else(|| {
+                let have: Vec<&str> = self.coefficients.iter().map(|(n, _)| n.as_str()).collect();
+                CoreError::Agent(format!(
+                    "the estimator needs coefficient `{name}`, which this agent does not supply (it supplies: [{}]); \
+                     estimators built on LTC's signals need algo.name = \"ltc\"",
+                    have.join(", ")
+                ))
+            })
+    }
 }
 
 /// GAE as an [`AdvantageEstimator`].
@@ -142,20 +162,21 @@ impl AdvantageEstimator for Gae {
 }
 
 /// A registry entry: a name, a one-line description and a constructor.
+#[derive(Clone, Copy)]
 pub struct EstimatorEntry {
     /// Name used in configs.
     pub name: &'static str,
     /// One line for `ltc-bench list`.
     pub description: &'static str,
-    /// Builds the estimator.
-    pub build: fn(&EstimatorParams) -> Box<dyn AdvantageEstimator>,
+    /// Builds the estimator; an error when `params` lack what it needs.
+    pub build: fn(&EstimatorParams) -> CoreResult<Box<dyn AdvantageEstimator>>,
 }
 
-fn build_gae(p: &EstimatorParams) -> Box<dyn AdvantageEstimator> {
-    Box::new(Gae {
+fn build_gae(p: &EstimatorParams) -> CoreResult<Box<dyn AdvantageEstimator>> {
+    Ok(Box::new(Gae {
         gamma: p.gamma,
         gae_lambda: p.gae_lambda,
-    })
+    }))
 }
 
 /// The built-in estimators. Crates with more estimators (LTC's hybrid one lives in `ltc-algos`) pass their own
@@ -191,7 +212,7 @@ pub fn build_estimator(
             name: name.to_owned(),
             allowed: estimator_names(entries),
         })?;
-    Ok((entry.build)(params))
+    (entry.build)(params)
 }
 
 #[cfg(test)]

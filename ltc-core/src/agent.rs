@@ -50,6 +50,10 @@ pub trait Agent: Send {
     /// Whether enough data is stored for [`Agent::update`].
     fn ready(&self) -> bool;
 
+    /// Where the run stands in its budget: `env_steps` of `total_env_steps` so far. The runner calls it before every
+    /// update, so schedules (LTC's Lyapunov coefficient k, warm-ups) follow the budget. The default ignores it.
+    fn set_progress(&mut self, _env_steps: u64, _total_env_steps: u64) {}
+
     /// Performs one update (for PPO: all epochs over the rollout, then clears it) and returns its statistics.
     fn update(&mut self) -> CoreResult<UpdateStats>;
 

@@ -74,10 +74,70 @@ pub struct EnvSpec {
     pub max_episode_steps: usize,
     /// Named observation blocks that together cover `0..obs_dim` in order.
     pub obs_groups: Vec<ObsGroup>,
+    /// Simulated time between two observations (s): the Δt of a finite-difference Lie derivative.
+    pub control_dt: f32,
+    /// How the environment's equilibrium observation s* is made from a current one, where it defines one
+    /// (LTC's Lyapunov risk asks `V_L(s*) = 0`).
+    pub equilibrium: Option<Equilibrium>,
+}
+
+/// One value of an equilibrium observation: a constant, or a copy of another value of the current observation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObsFill {
+    /// This value.
+    Const(f32),
+    /// The current observation's value at this index.
+    Copy(usize),
+}
+
+/// The equilibrium state s* of an environment, as a rule over observations: the current observation with the
+/// listed values replaced (for a catch task: the object moved to the goal pose, at rest), so s* keeps what the
+/// policy cannot be asked to change (the hands' own state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equilibrium {
+    /// `(index, fill)`: observation value `index` of s* is `fill`; every other value is the current one.
+    pub fills: Vec<(usize, ObsFill)>,
+    /// What s* is, in words (for `describe` and the docs).
+    pub description: String,
+}
+
+impl Equilibrium {
+    /// s* for one current observation row, written over `row` in place. Copies read the row as it was, so the
+    /// order of `fills` does not matter.
+    pub fn apply(&self, row: &mut [f32]) {
+        let current = row.to_vec();
+        for &(i, fill) in &self.fills {
+            row[i] = match fill {
+                ObsFill::Const(v) => v,
+                ObsFill::Copy(j) => current[j],
+            };
+        }
+    }
+
+    /// s* of every row of `obs` (`rows × obs_dim`).
+    pub fn apply_rows(&self, obs: &[f32], obs_dim: usize) -> Vec<f32> {
+        let mut out = obs.to_vec();
+        out.chunks_mut(obs_dim.max(1))
+            .for_each(|row| self.apply(row));
+        out
+    }
+
+    /// The largest observation index this rule reads or writes (to check it against `obs_dim`).
+    pub fn max_index(&self) -> usize {
+        self.fills
+            .iter()
+            .map(|&(i, f)| match f {
+                ObsFill::Copy(j) => i.max(j),
+                ObsFill::Const(_) => i,
+            })
+            .max()
+            .unwrap_or(0)
+    }
 }
 
 impl EnvSpec {
-    /// A spec with symmetric bounds `[-obs_bound, obs_bound]` and `[-act_bound, act_bound]` and one group `obs`.
+    /// A spec with symmetric bounds `[-obs_bound, obs_bound]` and `[-act_bound, act_bound]`, one group `obs`,
+    /// control period `control_dt` and no equilibrium.
     pub fn symmetric(
         id: &str,
         obs_dim: usize,
@@ -85,6 +145,7 @@ impl EnvSpec {
         act_dim: usize,
         act_bound: f32,
         horizon: usize,
+        control_dt: f32,
     ) -> Self {
         Self {
             id: id.to_owned(),
@@ -100,6 +161,8 @@ impl EnvSpec {
                 range: 0..obs_dim,
                 scaling: "raw".into(),
             }],
+            control_dt,
+            equilibrium: None,
         }
     }
 }

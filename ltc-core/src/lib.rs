@@ -29,7 +29,8 @@ pub use config::{
     check_range,
 };
 pub use env::{
-    Env, EnvError, EnvSpec, ObsGroup, StepInfo, StepOutcome, check_finite_action, info_keys,
+    Env, EnvError, EnvSpec, Equilibrium, ObsFill, ObsGroup, StepInfo, StepOutcome,
+    check_finite_action, info_keys,
 };
 pub use error::{CoreError, CoreResult};
 pub use fsutil::{write_atomic, write_atomic_with};

@@ -372,7 +372,7 @@ mod tests {
         let envs = (0..3)
             .map(|k| {
                 Box::new(Counter {
-                    spec: EnvSpec::symmetric("counter", 2, 100.0, 1, 1.0, 10),
+                    spec: EnvSpec::symmetric("counter", 2, 100.0, 1, 1.0, 10, 1.0),
                     length: k + 2,
                     episode: 0,
                     step: 0,

@@ -4,8 +4,8 @@
 use std::f64::consts::PI;
 
 use ltc_core::{
-    ConfigError, Env, EnvError, EnvSpec, ObsGroup, SeedStream, StepInfo, StepOutcome,
-    check_finite_action, check_positive,
+    ConfigError, Env, EnvError, EnvSpec, Equilibrium, ObsFill, ObsGroup, SeedStream, StepInfo,
+    StepOutcome, check_finite_action, check_positive,
 };
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -104,6 +104,15 @@ impl Pendulum {
                     scaling: "rad/s".into(),
                 },
             ],
+            control_dt: cfg.dt as f32,
+            equilibrium: Some(Equilibrium {
+                fills: vec![
+                    (0, ObsFill::Const(1.0)),
+                    (1, ObsFill::Const(0.0)),
+                    (2, ObsFill::Const(0.0)),
+                ],
+                description: "upright at rest: θ = 0, θ̇ = 0 (cos θ = 1, sin θ = 0)".into(),
+            }),
         };
         Self {
             cfg,

@@ -12,7 +12,10 @@
 //! term penalises negative values), but a network can still output a negative value, for which a real power with
 //! α = 0.7 is undefined. Our choice: such a state gets `k · 0 = 0` as its upper clip.
 
-use ltc_core::{AdvantageEstimator, Advantages, CoreError, CoreResult, RolloutView, gae};
+use ltc_core::{
+    AdvantageEstimator, Advantages, CoreError, CoreResult, EstimatorEntry, EstimatorParams,
+    RolloutView, gae,
+};
 
 /// Name of the extra signal holding `V_L(s_t)` in a [`RolloutView`].
 pub const EXTRA_LYAPUNOV: &str = "lyapunov";
@@ -184,3 +187,51 @@ impl AdvantageEstimator for LtcEstimator {
 #[cfg(test)]
 #[path = "advantage_tests.rs"]
 mod tests;
+
+impl LtcAdvantageParams {
+    /// The parameters from an estimator's params: γ, λ and the coefficients LTC's agent supplies (`beta1..3`,
+    /// `lyapunov_alpha`, `lyapunov_k`, `control_dt`, `intrinsic_k`); an error naming the first one missing.
+    pub fn from_estimator_params(p: &EstimatorParams) -> CoreResult<Self> {
+        Ok(Self {
+            gamma: p.gamma,
+            gae_lambda: p.gae_lambda,
+            betas: [
+                p.coefficient("beta1")?,
+                p.coefficient("beta2")?,
+                p.coefficient("beta3")?,
+            ],
+            dt: p.coefficient("control_dt")?,
+            k: p.coefficient("lyapunov_k")?,
+            alpha: p.coefficient("lyapunov_alpha")?,
+            intrinsic_k: p.coefficient("intrinsic_k")?,
+        })
+    }
+}
+
+fn build(term: LtcTerm, p: &EstimatorParams) -> CoreResult<Box<dyn AdvantageEstimator>> {
+    Ok(Box::new(LtcEstimator {
+        term,
+        params: LtcAdvantageParams::from_estimator_params(p)?,
+    }))
+}
+
+/// LTC's estimators as registry entries: `lyapunov`, `intrinsic`, `hybrid`.
+pub fn ltc_estimator_entries() -> Vec<EstimatorEntry> {
+    vec![
+        EstimatorEntry {
+            name: "lyapunov",
+            description: "LTC's Lyapunov stability advantage A_L alone (Eq. 9); needs algo.name = \"ltc\"",
+            build: |p| build(LtcTerm::Lyapunov, p),
+        },
+        EstimatorEntry {
+            name: "intrinsic",
+            description: "LTC's intrinsic advantage A_I alone (Eq. 6); needs algo.name = \"ltc\"",
+            build: |p| build(LtcTerm::Intrinsic, p),
+        },
+        EstimatorEntry {
+            name: "hybrid",
+            description: "LTC's hybrid advantage β1·GAE + β2·A_L + β3·A_I (Eq. 10); needs algo.name = \"ltc\"",
+            build: |p| build(LtcTerm::Hybrid, p),
+        },
+    ]
+}

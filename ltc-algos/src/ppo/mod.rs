@@ -61,6 +61,8 @@ pub struct PpoAgent {
     act_rng: SeedStream,
     shuffle_rng: SeedStream,
     pending: Option<Pending>,
+    /// Named per-transition signals for the next update's estimator (set by LTC; empty for PPO).
+    extras: Vec<(&'static str, Vec<f32>)>,
 }
 
 impl PpoAgent {
@@ -90,8 +92,20 @@ impl PpoAgent {
             act_rng: rng_for(seed, "policy", 0),
             shuffle_rng: rng_for(seed, "minibatch", 0),
             pending: None,
+            extras: Vec::new(),
             cfg,
         }
+    }
+
+    /// Replaces the advantage estimator (LTC rebuilds its estimator before each update, as k follows the budget).
+    pub(crate) fn set_estimator(&mut self, estimator: Box<dyn AdvantageEstimator>) {
+        self.estimator = estimator;
+    }
+
+    /// The signals the next update's estimator sees in [`ltc_core::RolloutView::extras`] (time-major, one value
+    /// per stored transition); cleared by the update.
+    pub(crate) fn set_extras(&mut self, extras: Vec<(&'static str, Vec<f32>)>) {
+        self.extras = extras;
     }
 
     /// The configuration.
@@ -104,7 +118,8 @@ impl PpoAgent {
         self.lr
     }
 
-    fn normalized(&self, obs: &[f32]) -> Vec<f32> {
+    /// `obs` through the observation normaliser as it stands (unchanged when `normalize_obs` is off).
+    pub(crate) fn normalized(&self, obs: &[f32]) -> Vec<f32> {
         if self.cfg.normalize_obs {
             let mut out = Vec::new();
             self.obs_rms
@@ -217,6 +232,7 @@ impl Agent for PpoAgent {
     fn update(&mut self) -> CoreResult<UpdateStats> {
         let stats = update::ppo_update(self)?;
         self.buffer.clear();
+        self.extras.clear();
         self.updates += 1;
         Ok(stats)
     }

@@ -65,7 +65,12 @@ struct Batch {
 pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
     let cfg = agent.cfg.clone();
     let buf = &agent.buffer;
-    let est = agent.estimator.estimate(&buf.view(&[]))?;
+    let extras: Vec<(&str, &[f32])> = agent
+        .extras
+        .iter()
+        .map(|(name, v)| (*name, v.as_slice()))
+        .collect();
+    let est = agent.estimator.estimate(&buf.view(&extras))?;
     let mut adv = est.advantages;
     if cfg.normalize_advantages {
         normalize(&mut adv);

@@ -332,6 +332,7 @@ pub fn train(
         if !agent.ready() {
             break;
         }
+        agent.set_progress(state.env_steps, settings.total_env_steps);
         timed_update(agent, &mut state, &mut clock.times)?;
         if state.env_steps < settings.total_env_steps {
             after_update(

@@ -26,7 +26,7 @@ struct Scripted {
 impl Scripted {
     fn boxed(lengths: &[usize], name: &'static str, fail_at: Option<u64>) -> Box<dyn Env> {
         Box::new(Self {
-            spec: EnvSpec::symmetric("scripted", 1, 10.0, 1, 100.0, 10),
+            spec: EnvSpec::symmetric("scripted", 1, 10.0, 1, 100.0, 10, 1.0),
             lengths: lengths.to_vec(),
             name,
             episode: 0,
@@ -325,7 +325,7 @@ fn an_env_that_never_ends_its_episodes_fails_the_evaluation() {
             Ok(StepOutcome::default())
         }
     }
-    let spec = EnvSpec::symmetric("endless", 1, 1.0, 1, 1.0, 5);
+    let spec = EnvSpec::symmetric("endless", 1, 1.0, 1, 1.0, 5, 1.0);
     let mut env = VecEnv::new(vec![Box::new(Endless(spec)) as Box<dyn Env>], false).expect("env");
     let mut agent = Counting {
         num_steps: 1,

@@ -13,7 +13,7 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use super::config::{CatchConfig, SuccessMetric};
 use super::error::{CatchError, CatchResult};
-use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, clip_observation, layout};
+use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, clip_observation, equilibrium, layout};
 use super::reset::{ResetState, check_reset};
 use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
 use super::sense::{observe, palm_body};
@@ -180,6 +180,7 @@ impl CatchEnv {
         let reward = cfg.reward_params();
         let spec = EnvSpec {
             obs_groups: layout(cfg.shape_feature),
+            equilibrium: Some(equilibrium(cfg.shape_feature)),
             ..EnvSpec::symmetric(
                 cfg.task.id(),
                 cfg.obs_dim(),
@@ -187,6 +188,7 @@ impl CatchEnv {
                 ACT_DIM,
                 1.0,
                 cfg.episode_length,
+                CONTROL_DT,
             )
         };
         let mut env = Self {

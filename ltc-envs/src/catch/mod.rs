@@ -28,7 +28,7 @@ pub use error::{CatchError, CatchResult};
 pub use obs::{
     ACT_DIM, BASE_OBS, FORCE_SCALE, HAND_ACTIONS, HAND_OBS, HandObs, LayoutRow,
     OBJECT_ANGVEL_SCALE, OBS_CLIP, OBS_DIM, ObsState, TipObs, VEL_SCALE, action_layout,
-    clip_observation, euler_xyz, layout, quat_mul_conj, unscale, write_observation,
+    clip_observation, equilibrium, euler_xyz, layout, quat_mul_conj, unscale, write_observation,
     write_raw_observation,
 };
 pub use outline::{OutlinePiece, Owner, SceneOutline, scene_outline};

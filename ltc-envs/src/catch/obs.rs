@@ -4,7 +4,7 @@
 use std::f32::consts::TAU;
 use std::ops::Range;
 
-use ltc_core::ObsGroup;
+use ltc_core::{Equilibrium, ObsFill, ObsGroup};
 
 /// Joints per hand.
 pub const HAND_JOINTS: usize = 24;
@@ -327,6 +327,37 @@ pub fn layout(with_shape_feature: bool) -> Vec<ObsGroup> {
         );
     }
     groups
+}
+
+/// The equilibrium observation s* of the catch tasks (LTC's Lyapunov critic): the current observation with the
+/// object at the goal pose and at rest — object pose := goal pose, linear and angular velocity := 0, object-to-goal
+/// rotation := identity. The hands' values (joints, fingertips, roots, last actions) and the shape feature stay
+/// as they are: s* is "this state, with the catch completed".
+pub fn equilibrium(with_shape_feature: bool) -> Equilibrium {
+    let groups = layout(with_shape_feature);
+    let range = |name: &str| {
+        groups
+            .iter()
+            .find(|g| g.name == name)
+            .map(|g| g.range.clone())
+            .unwrap_or(0..0)
+    };
+    let (pose, goal) = (range("object_pose"), range("goal_pose"));
+    let mut fills: Vec<(usize, ObsFill)> =
+        pose.zip(goal).map(|(i, j)| (i, ObsFill::Copy(j))).collect();
+    for i in range("object_linvel").chain(range("object_angvel")) {
+        fills.push((i, ObsFill::Const(0.0)));
+    }
+    let quat = range("object_goal_quat_diff");
+    for (k, i) in quat.enumerate() {
+        fills.push((i, ObsFill::Const(if k == 3 { 1.0 } else { 0.0 })));
+    }
+    Equilibrium {
+        fills,
+        description: "the current observation with the object at the goal pose, at rest (object pose := goal pose, \
+                      velocities := 0, object-goal rotation := identity)"
+            .into(),
+    }
 }
 
 /// The action layout: `(name, index range, mapping)` per block (§3b).
