@@ -39,6 +39,6 @@ pub use replay::{
     ReplayBuffer, ReplayParts, ReplaySample, available_memory_bytes, check_replay_fits,
     replay_bytes,
 };
-pub use seed::{SeedStream, derive_seed, rng_for};
+pub use seed::{RngState, SeedStream, derive_seed, rng_for};
 pub use stats::RunningMeanStd;
 pub use vec_env::{EpisodeRecord, VecEnv, VecStep};

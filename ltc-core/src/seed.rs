@@ -30,10 +30,61 @@ pub fn rng_for(run_seed: u64, name: &str, index: u64) -> SeedStream {
     SeedStream::seed_from_u64(derive_seed(run_seed, name, index))
 }
 
+/// The exact position of a [`SeedStream`], for checkpoints: a stream restored from it continues with the very
+/// numbers the saved one would have drawn next.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RngState {
+    /// The 32-byte ChaCha key.
+    pub seed: [u8; 32],
+    /// The stream id.
+    pub stream: u64,
+    /// The word position, high 64 bits.
+    pub word_pos_hi: u64,
+    /// The word position, low 64 bits.
+    pub word_pos_lo: u64,
+}
+
+impl RngState {
+    /// The state of `rng`.
+    pub fn of(rng: &SeedStream) -> Self {
+        let pos = rng.get_word_pos();
+        Self {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos_hi: (pos >> 64) as u64,
+            word_pos_lo: pos as u64,
+        }
+    }
+
+    /// A stream at this state.
+    pub fn restore(&self) -> SeedStream {
+        let mut rng = SeedStream::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos((u128::from(self.word_pos_hi) << 64) | u128::from(self.word_pos_lo));
+        rng
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::Rng;
+
+    #[test]
+    fn a_restored_stream_continues_exactly() {
+        let mut a = rng_for(3, "policy", 0);
+        let _: [u32; 7] = std::array::from_fn(|_| a.next_u32());
+        let mut b = RngState::of(&a).restore();
+        let xa: Vec<u64> = (0..9).map(|_| a.next_u64()).collect();
+        let xb: Vec<u64> = (0..9).map(|_| b.next_u64()).collect();
+        assert_eq!(xa, xb);
+        let mut c = rng_for(3, "policy", 0);
+        assert_ne!(
+            c.next_u64(),
+            xa[0],
+            "the restored stream is not at the start"
+        );
+    }
 
     #[test]
     fn streams_differ_by_name_index_and_seed() {

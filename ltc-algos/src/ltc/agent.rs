@@ -17,8 +17,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use ltc_core::{
-    ActMode, Agent, CoreError, CoreResult, EnvSpec, Equilibrium, EstimatorParams, SeedStream,
-    Transition, UpdateStats, build_estimator, minibatch_indices, rng_for,
+    ActMode, Agent, CoreError, CoreResult, EnvSpec, Equilibrium, EstimatorParams, RngState,
+    SeedStream, Transition, UpdateStats, build_estimator, minibatch_indices, rng_for,
 };
 
 use super::advantage::{EXTRA_LYAPUNOV, EXTRA_LYAPUNOV_NEXT, lyapunov_k};
@@ -40,6 +40,8 @@ struct LyapunovRollout {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct LtcState {
     progress: f64,
+    /// V_L's minibatch stream, where V_L is on.
+    lyapunov_rng: Option<RngState>,
 }
 
 /// The parts V_L needs: the critic, the env's Δt and equilibrium, its minibatch stream and the rollout.
@@ -250,6 +252,7 @@ impl Agent for LtcAgent {
         }
         let state = LtcState {
             progress: self.progress,
+            lyapunov_rng: self.lyapunov.as_ref().map(|l| RngState::of(&l.rng)),
         };
         crate::checkpoint::save_json(&dir.join("ltc.json"), &state)
     }
@@ -261,6 +264,9 @@ impl Agent for LtcAgent {
         }
         let state: LtcState = crate::checkpoint::load_json(&dir.join("ltc.json"))?;
         self.progress = state.progress;
+        if let (Some(l), Some(rng)) = (self.lyapunov.as_mut(), &state.lyapunov_rng) {
+            l.rng = rng.restore();
+        }
         Ok(())
     }
 

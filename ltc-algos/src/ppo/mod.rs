@@ -23,7 +23,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use ltc_core::{
-    ActMode, AdvantageEstimator, Agent, CoreError, CoreResult, EnvSpec, RolloutBuffer,
+    ActMode, AdvantageEstimator, Agent, CoreError, CoreResult, EnvSpec, RngState, RolloutBuffer,
     RunningMeanStd, SeedStream, StepRows, Transition, UpdateStats, rng_for,
 };
 
@@ -42,6 +42,10 @@ struct AgentState {
     obs_rms: RunningMeanStd,
     lr: f64,
     updates: u64,
+    /// The action-sampling and minibatch streams (absent in a policy-only save: acting deterministically needs
+    /// neither, and a continued run restarts them from the seed).
+    #[serde(default)]
+    rngs: Option<[RngState; 2]>,
 }
 
 /// A PPO agent for `num_envs` parallel environments.
@@ -239,17 +243,11 @@ impl Agent for PpoAgent {
 
     fn save(&self, dir: &Path) -> CoreResult<()> {
         self.adam.save(&dir.join("optim.safetensors"))?;
-        self.save_policy(dir)
+        self.write_state(dir, true)
     }
 
     fn save_policy(&self, dir: &Path) -> CoreResult<()> {
-        self.model.save(&dir.join("model.safetensors"))?;
-        let state = AgentState {
-            obs_rms: self.obs_rms.clone(),
-            lr: self.lr,
-            updates: self.updates,
-        };
-        crate::checkpoint::save_json(&dir.join("agent.json"), &state)
+        self.write_state(dir, false)
     }
 
     fn load(&mut self, dir: &Path) -> CoreResult<()> {
@@ -262,7 +260,20 @@ impl Agent for PpoAgent {
 }
 
 impl PpoAgent {
-    /// Loads weights and normaliser from `dir`, and with `optimiser` the Adam moments where they were saved.
+    /// Writes the weights and `agent.json` (with `rngs`, the random streams' positions).
+    fn write_state(&self, dir: &Path, rngs: bool) -> CoreResult<()> {
+        self.model.save(&dir.join("model.safetensors"))?;
+        let state = AgentState {
+            obs_rms: self.obs_rms.clone(),
+            lr: self.lr,
+            updates: self.updates,
+            rngs: rngs.then(|| [RngState::of(&self.act_rng), RngState::of(&self.shuffle_rng)]),
+        };
+        crate::checkpoint::save_json(&dir.join("agent.json"), &state)
+    }
+
+    /// Loads weights and normaliser from `dir`, and with `optimiser` the Adam moments and random streams where they
+    /// were saved.
     fn load_weights(&mut self, dir: &Path, optimiser: bool) -> CoreResult<()> {
         let mut model = self.model.clone();
         model.load(&dir.join("model.safetensors"))?;
@@ -289,6 +300,10 @@ impl PpoAgent {
         self.obs_rms = state.obs_rms;
         self.lr = state.lr;
         self.updates = state.updates;
+        if optimiser && let Some([act, shuffle]) = &state.rngs {
+            self.act_rng = act.restore();
+            self.shuffle_rng = shuffle.restore();
+        }
         Ok(())
     }
 }
