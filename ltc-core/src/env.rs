@@ -225,3 +225,24 @@ pub trait Env: Send {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equilibrium_fills_constants_and_copies_from_the_current_row() {
+        let eq = Equilibrium {
+            fills: vec![
+                (0, ObsFill::Copy(2)),
+                (2, ObsFill::Const(0.0)),
+                (3, ObsFill::Copy(0)),
+            ],
+            description: "test".into(),
+        };
+        // Copies read the row as it was: index 3 gets the old index 0, not the new one.
+        let out = eq.apply_rows(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], 4);
+        assert_eq!(out, vec![3.0, 2.0, 0.0, 1.0, 7.0, 6.0, 0.0, 5.0]);
+        assert_eq!(eq.max_index(), 3);
+    }
+}

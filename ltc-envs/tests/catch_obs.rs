@@ -2,7 +2,7 @@
 //! difference, the ±5 clip, the shape feature, and the layout table.
 
 use ltc_envs::catch::{
-    BASE_OBS, HandObs, OBS_DIM, ObsState, TipObs, euler_xyz, layout, quat_mul_conj,
+    BASE_OBS, HandObs, OBS_DIM, ObsState, TipObs, equilibrium, euler_xyz, layout, quat_mul_conj,
     write_observation, write_raw_observation,
 };
 use rapier3d::math::Rotation;
@@ -194,4 +194,33 @@ fn layout_groups_cover_the_observation_in_order() {
     assert_eq!(find("object_pose"), 398..405);
     assert_eq!(find("object_goal_quat_diff"), 418..422);
     assert_eq!(find("shape_feature"), 422..424);
+}
+
+#[test]
+fn the_equilibrium_puts_the_object_at_the_goal_at_rest_and_keeps_the_rest() {
+    for shape in [true, false] {
+        let groups = layout(shape);
+        let dim = groups.last().map_or(0, |g| g.range.end);
+        let range = |name: &str| {
+            groups
+                .iter()
+                .find(|g| g.name == name)
+                .map(|g| g.range.clone())
+                .expect(name)
+        };
+        let obs: Vec<f32> = (0..dim).map(|i| 0.001 * i as f32 + 0.5).collect();
+        let eq = equilibrium(shape).apply_rows(&obs, dim);
+        let (pose, goal) = (range("object_pose"), range("goal_pose"));
+        assert_eq!(
+            eq[pose.clone()],
+            obs[goal.clone()],
+            "object pose := goal pose"
+        );
+        assert!(eq[range("object_linvel")].iter().all(|&v| v == 0.0));
+        assert!(eq[range("object_angvel")].iter().all(|&v| v == 0.0));
+        assert_eq!(eq[range("object_goal_quat_diff")], [0.0, 0.0, 0.0, 1.0]);
+        let changed: usize = (0..dim).filter(|&i| eq[i] != obs[i]).count();
+        assert_eq!(changed, 7 + 3 + 3 + 4, "only the object's 17 values change");
+        assert_eq!(eq[goal.clone()], obs[goal], "the goal stays");
+    }
 }
