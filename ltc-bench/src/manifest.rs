@@ -53,6 +53,10 @@ pub struct Manifest {
     pub final_eval_return_std: Option<f64>,
     /// Final evaluation: success rate, where the task reports success.
     pub final_eval_success_rate: Option<f64>,
+    /// Why the run stopped early, when it failed (an env's or the agent's error); absent for a run that finished
+    /// or is still running. The last periodic checkpoint is the one to resume from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// How the binary was built (embedded at compile time).
@@ -102,6 +106,7 @@ impl Manifest {
             final_eval_return_mean: None,
             final_eval_return_std: None,
             final_eval_success_rate: None,
+            error: None,
         }
     }
 }

@@ -121,7 +121,7 @@ pub fn run_one(
         checkpoint_dir: Some(ckpt),
         progress: &mut on_progress,
     };
-    let eval = train(
+    let outcome = train(
         agent.as_mut(),
         &mut env,
         &mut eval_env,
@@ -129,9 +129,20 @@ pub fn run_one(
         seed,
         state,
         hooks,
-    )?
-    .final_eval;
+    );
     pb.finish_and_clear();
+    let eval = match outcome {
+        Ok(o) => o.final_eval,
+        Err(e) => {
+            m.end_utc = manifest::now_utc();
+            m.wall_s = t0.elapsed().as_secs_f64();
+            m.error = Some(e.to_string());
+            if let Err(w) = manifest::write(&dir.join("manifest.json"), &m) {
+                tracing::warn!(error = %w, "could not record the failure in manifest.json");
+            }
+            return Err(e.into());
+        }
+    };
     agent.save_policy(&dir.join(POLICY_DIR))?;
     m.end_utc = manifest::now_utc();
     m.wall_s = t0.elapsed().as_secs_f64();

@@ -144,7 +144,7 @@ fn missing_and_malformed_files_name_object_and_path() {
     std::fs::write(poker.join("collision.obj"), "v 0 0 0\nv 1 0\n").expect("write");
     let e = ObjectCatalog::load(&cfg).expect_err("malformed obj");
     assert!(matches!(e, ObjectError::Malformed { .. }), "{e}");
-    assert!(e.to_string().contains("line 2"), "{e}");
+    assert!(e.to_string().contains("position parse error"), "{e}");
 
     // Malformed URDF.
     std::fs::write(poker.join("model.urdf"), "<robot name=\"x\"><link></robot>").expect("write");

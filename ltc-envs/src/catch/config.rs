@@ -5,7 +5,7 @@
 use ltc_core::{ConfigError, check_positive, check_range};
 use serde::{Deserialize, Serialize};
 
-use super::env::CONTROL_DT;
+use super::obs::CONTROL_DT;
 use super::reward::RewardParams;
 use super::task::{Task, TaskParams};
 use crate::hand::SolverConfig;

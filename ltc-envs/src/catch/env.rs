@@ -13,20 +13,16 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use super::config::{CatchConfig, SuccessMetric};
 use super::error::{CatchError, CatchResult};
-use super::obs::{ACT_DIM, HAND_ACTIONS, OBS_CLIP, clip_observation, equilibrium, layout};
+use super::obs::{
+    ACT_DIM, CONTROL_DT, FORCE_UNIT, HAND_ACTIONS, OBS_CLIP, ObsState, TORQUE_UNIT,
+    clip_observation, equilibrium, layout, write_observation,
+};
 use super::reset::{ResetState, check_reset};
 use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
-use super::sense::{observe, palm_body};
+use super::sense::{hand_obs, palm_body};
 use super::task::TaskParams;
 use crate::hand::{BaseMode, Hand, HandConfig, HandModel, NUM_JOINTS, RapierSets};
 use crate::objects::{CatalogObject, ObjectParams, ObjectsConfig, sample_randomization};
-
-/// Control period (s): 60 Hz.
-pub const CONTROL_DT: f32 = 1.0 / 60.0;
-/// Base force per unit action and unit `transition_scale`, before `dt` (§3b): `F = a·dt·s·1e5`.
-pub const FORCE_UNIT: f32 = 1e5;
-/// Base torque per unit action and unit `orientation_scale`, before `dt`: `τ = a·dt·s·1e3`.
-pub const TORQUE_UNIT: f32 = 1e3;
 
 /// Collision groups: hand `i` is in group `i` and collides with everything but itself (no self-contacts); the
 /// object (group 2) and the ground (group 3) collide with everything.
@@ -303,6 +299,25 @@ impl CatchEnv {
         Ok((rb.translation(), *rb.rotation(), rb.linvel(), rb.angvel()))
     }
 
+    /// The plain observation state (fingertip wrenches zero when `fresh`).
+    fn obs_state(&self, fresh: bool) -> CatchResult<ObsState> {
+        let (pos, rot, linvel, angvel) = self.object_state()?;
+        let hand = |i: usize| {
+            let last = &self.last_actions[i * HAND_ACTIONS..(i + 1) * HAND_ACTIONS];
+            hand_obs(&self.hands[i], &self.world, self.dof_limits, last, fresh)
+        };
+        Ok(ObsState {
+            hands: [hand(0)?, hand(1)?],
+            object_pos: pos.to_array(),
+            object_quat: rot.to_array(),
+            object_linvel: linvel.to_array(),
+            object_angvel: angvel.to_array(),
+            goal_pos: self.params().goal.to_array(),
+            goal_quat: self.goal_rot.to_array(),
+            shape_feature: self.shape_feature(),
+        })
+    }
+
     /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`) and clips
     /// it. A non-finite value is an error naming its observation group.
     fn write_obs(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
@@ -314,7 +329,7 @@ impl CatchEnv {
     /// The observation before the ±5 clip (fingertip wrenches zero with `fresh`), checked finite: what the soak
     /// tests bound.
     pub fn raw_observation(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
-        observe(self, obs, fresh)?;
+        write_observation(&self.obs_state(fresh)?, obs);
         match obs.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => {

@@ -23,13 +23,13 @@ pub use config::{
     ActionConfig, CatchConfig, CatchRandomization, PhysicsConfig, ResetConfig, RewardConfig,
     SuccessConfig, SuccessMetric,
 };
-pub use env::{CONTROL_DT, CatchEnv, FORCE_UNIT, TORQUE_UNIT};
+pub use env::CatchEnv;
 pub use error::{CatchError, CatchResult};
 pub use obs::{
-    ACT_DIM, BASE_OBS, FORCE_SCALE, HAND_ACTIONS, HAND_OBS, HandObs, LayoutRow,
-    OBJECT_ANGVEL_SCALE, OBS_CLIP, OBS_DIM, ObsState, TipObs, VEL_SCALE, action_layout,
-    clip_observation, equilibrium, euler_xyz, layout, quat_mul_conj, unscale, write_observation,
-    write_raw_observation,
+    ACT_DIM, BASE_OBS, CONTROL_DT, FORCE_SCALE, FORCE_UNIT, HAND_ACTIONS, HAND_OBS, HandObs,
+    LayoutRow, OBJECT_ANGVEL_SCALE, OBS_CLIP, OBS_DIM, ObsState, TORQUE_UNIT, TipObs, VEL_SCALE,
+    action_layout, clip_observation, equilibrium, euler_xyz, layout, quat_mul_conj, unscale,
+    write_observation, write_raw_observation,
 };
 pub use outline::{OutlinePiece, Owner, SceneOutline, scene_outline};
 pub use reset::{

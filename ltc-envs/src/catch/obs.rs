@@ -6,6 +6,12 @@ use std::ops::Range;
 
 use ltc_core::{Equilibrium, ObsFill, ObsGroup};
 
+/// Control period (s): 60 Hz.
+pub const CONTROL_DT: f32 = 1.0 / 60.0;
+/// Base force per unit action and unit `transition_scale`, before `dt` (§3b): `F = a·dt·s·1e5`.
+pub const FORCE_UNIT: f32 = 1e5;
+/// Base torque per unit action and unit `orientation_scale`, before `dt`: `τ = a·dt·s·1e3`.
+pub const TORQUE_UNIT: f32 = 1e3;
 /// Joints per hand.
 pub const HAND_JOINTS: usize = 24;
 /// Fingertips per hand.

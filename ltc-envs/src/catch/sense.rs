@@ -1,12 +1,13 @@
-//! Reading the rapier world into the plain [`ObsState`] the observation is computed from.
+//! Reading a hand in the rapier world into the plain [`HandObs`] the observation is computed from, and finding the
+//! palm body. Knows the world and the hand, not the env.
 
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::math::Vector;
+use rapier3d::pipeline::PhysicsWorld;
 
-use super::env::CatchEnv;
 use super::error::{CatchError, CatchResult};
-use super::obs::{HAND_ACTIONS, HandObs, ObsState, TipObs, write_observation};
-use crate::hand::Hand;
+use super::obs::{HandObs, TipObs};
+use crate::hand::{Hand, NUM_JOINTS};
 
 /// The hand body whose origin is nearest to `palm` (the palm body at insertion, joints at 0). Errors when none is
 /// within 5 mm (the hand file is not the Shadow-style hand the task poses assume).
@@ -29,12 +30,20 @@ pub(super) fn palm_body(
     }
 }
 
-fn hand_obs(env: &CatchEnv, i: usize, fresh: bool) -> CatchResult<HandObs> {
-    let (hand, w) = (&env.hands[i], &env.world);
+/// The observation values of `hand`: joints (with their limits), fingertips, base pose and its last actions
+/// (fingertip wrenches zero when `fresh`: right after a reset the contact graph still holds the previous episode's
+/// contacts).
+pub(super) fn hand_obs(
+    hand: &Hand,
+    w: &PhysicsWorld,
+    dof_limits: [[f32; 2]; NUM_JOINTS],
+    last_actions: &[f32],
+    fresh: bool,
+) -> CatchResult<HandObs> {
     let mbj = &w.multibody_joints;
     let mut h = HandObs {
         dof_pos: hand.joint_positions(mbj)?,
-        dof_limits: env.dof_limits,
+        dof_limits,
         dof_vel: hand.joint_velocities(mbj)?,
         dof_force: hand.joint_efforts(mbj)?,
         ..HandObs::default()
@@ -54,30 +63,6 @@ fn hand_obs(env: &CatchEnv, i: usize, fresh: bool) -> CatchResult<HandObs> {
     let base = hand.base_pose(&w.bodies)?;
     h.root_pos = base.translation.to_array();
     h.root_quat = base.rotation.to_array();
-    h.last_actions
-        .copy_from_slice(&env.last_actions[i * HAND_ACTIONS..(i + 1) * HAND_ACTIONS]);
+    h.last_actions.copy_from_slice(last_actions);
     Ok(h)
-}
-
-/// The plain observation state of `env` (fingertip wrenches zero when `fresh`: right after a reset the contact
-/// graph still holds the previous episode's contacts).
-pub(super) fn obs_state(env: &CatchEnv, fresh: bool) -> CatchResult<ObsState> {
-    let (pos, rot, linvel, angvel) = env.object_state()?;
-    Ok(ObsState {
-        hands: [hand_obs(env, 0, fresh)?, hand_obs(env, 1, fresh)?],
-        object_pos: pos.to_array(),
-        object_quat: rot.to_array(),
-        object_linvel: linvel.to_array(),
-        object_angvel: angvel.to_array(),
-        goal_pos: env.params().goal.to_array(),
-        goal_quat: env.goal_rot.to_array(),
-        shape_feature: env.shape_feature(),
-    })
-}
-
-/// Writes `env`'s observation into `out`.
-pub(super) fn observe(env: &CatchEnv, out: &mut [f32], fresh: bool) -> CatchResult<()> {
-    let s = obs_state(env, fresh)?;
-    write_observation(&s, out);
-    Ok(())
 }

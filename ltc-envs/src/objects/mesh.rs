@@ -1,12 +1,11 @@
 //! The mesh collection: `models/<model>/model.urdf` and its collision mesh (`collision.obj`) from a copy of
 //! pybullet-URDF-models.
 //!
-//! The URDF is parsed with `rapier3d-urdf` (only its parser: collider creation is switched off). The OBJ is read by
-//! the small parser below rather than `rapier3d-meshloader`: the collection's collision meshes are already
-//! convex decompositions, one `o convex_<k>` object per convex piece (bowl: 104 pieces, mug: 62), and the
-//! `mesh-loader` 0.1 OBJ reader under `rapier3d-meshloader` 0.36 ignores `o` statements (it splits only on `g` and
-//! `usemtl`), so it returns every piece merged into one mesh, whose convex hull would fill the bowl. Reading the
-//! pieces keeps the authors' decomposition; each piece becomes one convex hull of a compound.
+//! The URDF is parsed with `rapier3d-urdf` (only its parser: collider creation is switched off), the OBJ with
+//! `tobj`. The collection's collision meshes are already convex decompositions, one `o convex_<k>` object per
+//! convex piece (bowl: 104 pieces, mug: 62); `tobj` returns each object as its own model, and each piece becomes one
+//! convex hull of a compound, so the authors' decomposition is kept. (The OBJ reader under `rapier3d-meshloader`
+//! splits only on `g` and `usemtl` and would merge the pieces into one mesh, whose hull would fill the bowl.)
 
 use std::path::{Path, PathBuf};
 
@@ -97,70 +96,40 @@ pub fn read_urdf(object: &str, urdf_path: &Path) -> ObjectResult<UrdfInfo> {
     })
 }
 
-/// Parses a Wavefront OBJ into pieces (one per `o`/`g` statement; a file without any is one piece). Each piece is
-/// the list of vertices its faces use. Faces may use `v`, `v/vt`, `v//vn` and negative (relative) indices.
+/// Parses a Wavefront OBJ into pieces with `tobj`: one piece per `o`/`g` statement that has faces (a file without
+/// any is one piece), each the vertices its faces use, in the order the faces first use them. Faces may use `v`,
+/// `v/vt`, `v//vn` and negative (relative) indices; materials, points and lines are ignored.
 pub fn parse_obj_pieces(text: &str) -> Result<Vec<Vec<Vector>>, String> {
-    let mut vertices: Vec<Vector> = Vec::new();
-    let mut pieces: Vec<Vec<usize>> = vec![Vec::new()];
-    for (lineno, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f32> = it
-                    .take(3)
-                    .map(str::parse)
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| format!("line {}: bad vertex: {e}", lineno + 1))?;
-                if c.len() != 3 || c.iter().any(|x| !x.is_finite()) {
-                    return Err(format!(
-                        "line {}: a vertex needs 3 finite coordinates",
-                        lineno + 1
-                    ));
-                }
-                vertices.push(Vector::new(c[0], c[1], c[2]));
-            }
-            Some("o" | "g") if pieces.last().is_some_and(|p| !p.is_empty()) => {
-                pieces.push(Vec::new())
-            }
-            Some("f") => {
-                let current = pieces.last_mut().ok_or("internal: no piece")?;
-                for tok in it {
-                    let idx = face_index(tok, vertices.len())
-                        .map_err(|e| format!("line {}: {e}", lineno + 1))?;
-                    current.push(idx);
-                }
-            }
-            _ => {}
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
+        Ok((Vec::new(), Default::default()))
+    })
+    .map_err(|e| format!("not a readable OBJ: {e}"))?;
+    let mut pieces = Vec::with_capacity(models.len());
+    for model in models.iter().filter(|m| !m.mesh.positions.is_empty()) {
+        let xyz = &model.mesh.positions;
+        if xyz.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "object `{}`: a vertex has a non-finite coordinate",
+                model.name
+            ));
         }
+        pieces.push(
+            xyz.chunks_exact(3)
+                .map(|c| Vector::new(c[0], c[1], c[2]))
+                .collect(),
+        );
     }
-    let out: Vec<Vec<Vector>> = pieces
-        .into_iter()
-        .filter(|p| !p.is_empty())
-        .map(|mut p| {
-            p.sort_unstable();
-            p.dedup();
-            p.into_iter().map(|i| vertices[i]).collect()
-        })
-        .collect();
-    if out.is_empty() {
+    if pieces.is_empty() {
         return Err("no faces".into());
     }
-    Ok(out)
-}
-
-fn face_index(tok: &str, num_vertices: usize) -> Result<usize, String> {
-    let first = tok.split('/').next().unwrap_or("");
-    let i: i64 = first
-        .parse()
-        .map_err(|_| format!("bad face index `{tok}`"))?;
-    let n = num_vertices as i64;
-    let zero_based = if i > 0 { i - 1 } else { n + i };
-    if i == 0 || zero_based < 0 || zero_based >= n {
-        return Err(format!(
-            "face index {i} out of range (1..={n} vertices defined so far)"
-        ));
-    }
-    Ok(zero_based as usize)
+    Ok(pieces)
 }
 
 /// Loads the convex pieces of model `model` (object `object`) from the collection at `dir`, in the URDF's frame
@@ -202,17 +171,20 @@ mod tests {
     }
 
     #[test]
-    fn bad_obj_is_reported_with_line() {
-        assert!(
-            parse_obj_pieces("v 0 0\n")
-                .expect_err("bad")
-                .contains("line 1")
-        );
-        assert!(
-            parse_obj_pieces("v 0 0 0\nf 1 2 3\n")
-                .expect_err("range")
-                .contains("out of range")
-        );
+    fn bad_obj_is_reported() {
+        for (text, what) in [
+            ("v 0 0\n", "a vertex with two coordinates"),
+            ("v 0 0 0\nf 1 2 3\n", "a face index out of range"),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 x 3\n",
+                "a face index that is not a number",
+            ),
+        ] {
+            let e = parse_obj_pieces(text).expect_err(what);
+            assert!(e.starts_with("not a readable OBJ"), "{what}: {e}");
+        }
+        let e = parse_obj_pieces("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect_err("nan");
+        assert!(e.contains("non-finite"), "{e}");
         assert_eq!(
             parse_obj_pieces("# nothing\n").expect_err("empty"),
             "no faces"
