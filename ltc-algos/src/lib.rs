@@ -2,12 +2,14 @@
 //! entries, the one runner loop and the registry (`build_agent`).
 
 mod checkpoint;
+pub mod ddpg;
 pub mod ltc;
 pub mod nn;
 pub mod offpolicy;
 pub mod ppo;
 mod registry;
 pub mod runner;
+pub mod sac;
 
 pub use checkpoint::{load_json, save_json};
 pub use registry::{

@@ -1,6 +1,12 @@
 //! Pieces the off-policy agents (SAC, DDPG) share: polyak-averaged target networks, the tanh-squashed Gaussian
-//! policy's sample and log-density (Haarnoja et al. 2018, appendix C), and scaling actions from `[-1, 1]` to the
-//! env's bounds.
+//! policy's sample and log-density (Haarnoja et al. 2018, appendix C), scaling actions from `[-1, 1]` to the
+//! env's bounds, critic inputs `[s, a]`, and the replay buffer in checkpoints.
+
+use std::path::Path;
+
+use ltc_core::{CoreResult, ReplayBuffer, ReplayParts};
+
+use crate::nn::dense::{NamedTensor, load_tensors, save_tensors};
 
 /// `target ← (1 − τ) · target + τ · source`, element-wise (τ = 1 copies, τ = 0 keeps).
 pub fn polyak_update(target: &mut [f32], source: &[f32], tau: f32) {
@@ -35,6 +41,64 @@ pub fn squashed_sample(mean: &[f32], log_std: &[f32], eps: &[f32], action: &mut 
 /// Maps `a ∈ [-1, 1]` to `[low, high]` linearly.
 pub fn scale_action(a: f32, low: f32, high: f32) -> f32 {
     low + 0.5 * (a + 1.0) * (high - low)
+}
+
+/// Rows of `obs` (`width_o`) and `act` (`width_a`) side by side.
+pub fn concat_rows(obs: &[f32], act: &[f32], width_o: usize, width_a: usize) -> Vec<f32> {
+    let rows = obs.len() / width_o.max(1);
+    let mut out = Vec::with_capacity(rows * (width_o + width_a));
+    for r in 0..rows {
+        out.extend_from_slice(&obs[r * width_o..(r + 1) * width_o]);
+        out.extend_from_slice(&act[r * width_a..(r + 1) * width_a]);
+    }
+    out
+}
+
+/// Writes the replay buffer's arrays to `path`; returns its ring state `(pos, len)` for the JSON beside it.
+pub fn save_replay(replay: &ReplayBuffer, path: &Path) -> CoreResult<(usize, usize)> {
+    let p = replay.parts();
+    let terminated: Vec<f32> = p
+        .terminated
+        .iter()
+        .map(|&t| f32::from(u8::from(t)))
+        .collect();
+    let tensors = [
+        NamedTensor::new("obs", vec![p.obs.len()], p.obs),
+        NamedTensor::new("actions", vec![p.actions.len()], p.actions),
+        NamedTensor::new("rewards", vec![p.rewards.len()], p.rewards),
+        NamedTensor::new("next_obs", vec![p.next_obs.len()], p.next_obs),
+        NamedTensor::new("terminated", vec![terminated.len()], &terminated),
+    ];
+    save_tensors(path, &tensors, None)?;
+    Ok((p.pos, p.len))
+}
+
+/// Reads what [`save_replay`] wrote back into `replay` (of the same capacity and widths).
+pub fn load_replay(
+    replay: &mut ReplayBuffer,
+    path: &Path,
+    (pos, len): (usize, usize),
+) -> CoreResult<()> {
+    let file = load_tensors(path)?;
+    let cur = replay.parts();
+    let obs = file.get("obs", &[cur.obs.len()])?;
+    let actions = file.get("actions", &[cur.actions.len()])?;
+    let rewards = file.get("rewards", &[cur.rewards.len()])?;
+    let next_obs = file.get("next_obs", &[cur.next_obs.len()])?;
+    let terminated: Vec<bool> = file
+        .get("terminated", &[cur.terminated.len()])?
+        .iter()
+        .map(|&t| t != 0.0)
+        .collect();
+    replay.restore(ReplayParts {
+        obs: &obs,
+        actions: &actions,
+        rewards: &rewards,
+        next_obs: &next_obs,
+        terminated: &terminated,
+        pos,
+        len,
+    })
 }
 
 #[cfg(test)]

@@ -4,13 +4,15 @@
 use std::sync::Mutex;
 
 use ltc_core::{
-    Agent, ConfigError, EnvSpec, EstimatorEntry, EstimatorParams, build_estimator, estimator_names,
-    registered_estimators,
+    Agent, ConfigError, EnvSpec, EstimatorEntry, EstimatorParams, available_memory_bytes,
+    build_estimator, check_replay_fits, estimator_names, registered_estimators,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::ddpg::{DdpgAgent, DdpgConfig};
 use crate::ltc::{LtcAgent, LtcConfig, ltc_estimator_entries};
 use crate::ppo::{PpoAgent, PpoConfig};
+use crate::sac::{SacAgent, SacConfig};
 
 /// `[algo]`: the algorithm's name and its tables. `ppo` uses `[algo.ppo]`; `ltc` uses `[algo.ppo]` (LTC is PPO
 /// with a different advantage) and `[algo.ltc]`.
@@ -23,6 +25,10 @@ pub struct AlgoConfig {
     pub ppo: PpoConfig,
     /// LTC's own keys (`[algo.ltc]`): β1–β3, the Lyapunov critic, the intrinsic advantage.
     pub ltc: LtcConfig,
+    /// SAC's hyperparameters (`[algo.sac]`).
+    pub sac: SacConfig,
+    /// DDPG's hyperparameters (`[algo.ddpg]`).
+    pub ddpg: DdpgConfig,
 }
 
 impl Default for AlgoConfig {
@@ -31,6 +37,8 @@ impl Default for AlgoConfig {
             name: "ppo".into(),
             ppo: PpoConfig::default(),
             ltc: LtcConfig::default(),
+            sac: SacConfig::default(),
+            ddpg: DdpgConfig::default(),
         }
     }
 }
@@ -74,6 +82,14 @@ pub fn algo_entries() -> Vec<AlgoEntry> {
         AlgoEntry {
             name: "ltc",
             description: "LTC: PPO with a learned Lyapunov critic and the hybrid advantage (paper §5)",
+        },
+        AlgoEntry {
+            name: "sac",
+            description: "SAC with twin critics and automatic entropy tuning (Haarnoja et al. 2018)",
+        },
+        AlgoEntry {
+            name: "ddpg",
+            description: "DDPG with target networks and Gaussian exploration (Lillicrap et al. 2015)",
         },
     ]
 }
@@ -159,6 +175,8 @@ impl AlgoConfig {
                 self.ltc.validate("algo.ltc")?;
                 check_estimator(self)
             }
+            "sac" => self.sac.validate("algo.sac"),
+            "ddpg" => self.ddpg.validate("algo.ddpg"),
             other => Err(unknown_algo(other)),
         }
     }
@@ -172,6 +190,30 @@ pub fn build_agent(
     seed: u64,
 ) -> Result<Box<dyn Agent>, ConfigError> {
     cfg.validate()?;
+    if cfg.name == "sac" {
+        check_replay_fits(
+            "algo.sac.buffer_size",
+            cfg.sac.buffer_size,
+            spec.obs_dim,
+            spec.act_dim,
+            available_memory_bytes(),
+        )?;
+        let agent = SacAgent::new(cfg.sac.clone(), spec, seed)
+            .map_err(|e| ConfigError::new("algo.sac", e.to_string()))?;
+        return Ok(Box::new(agent));
+    }
+    if cfg.name == "ddpg" {
+        check_replay_fits(
+            "algo.ddpg.buffer_size",
+            cfg.ddpg.buffer_size,
+            spec.obs_dim,
+            spec.act_dim,
+            available_memory_bytes(),
+        )?;
+        let agent = DdpgAgent::new(cfg.ddpg.clone(), spec, seed)
+            .map_err(|e| ConfigError::new("algo.ddpg", e.to_string()))?;
+        return Ok(Box::new(agent));
+    }
     let est = build_estimator(
         &estimator_entries(),
         &cfg.ppo.advantage_estimator,
