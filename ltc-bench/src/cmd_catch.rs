@@ -12,7 +12,7 @@ use ltc_core::{VecEnv, rng_for};
 use ltc_envs::EnvConfig;
 use ltc_envs::catch::{
     CONTROL_DT, CatchConfig, FORCE_UNIT, HandPose, TORQUE_UNIT, Task, TaskParams, action_layout,
-    euler_xyz, layout,
+    equilibrium, euler_xyz, layout,
 };
 use rand::RngExt;
 use serde_json::json;
@@ -121,6 +121,11 @@ pub fn describe_text(cfg: &CatchConfig) -> String {
             g.range.start, g.range.end, g.name, g.scaling
         );
     }
+    let _ = writeln!(
+        s,
+        "\nequilibrium s* (LTC's Lyapunov critic): {}",
+        equilibrium(cfg.shape_feature).description
+    );
     let _ = writeln!(s, "\naction (52 values in [-1, 1]):");
     for (name, r, how) in action_layout() {
         let _ = writeln!(s, "  {:>3}..{:<3} {:<30} {}", r.start, r.end, name, how);

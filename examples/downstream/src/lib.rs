@@ -1,5 +1,8 @@
-//! A crate outside the ltc workspace using `ltc-envs` as a library: builds a throw-catch env with the default
-//! hands and the embedded object catalog, and steps it through ltc-core's env checker.
+//! A crate outside the ltc workspace using ltc as a library: its own advantage estimator ([`estimator`], run by name
+//! through the `ltc-bench-mc` binary), and a throw-catch env built with the default hands and the embedded object
+//! catalog, stepped through ltc-core's env checker.
+
+pub mod estimator;
 
 use ltc_core::{CheckReport, CoreResult, Env, check_env};
 use ltc_envs::catch::{CatchConfig, Task, build_catch_env};
