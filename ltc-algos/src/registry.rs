@@ -124,7 +124,7 @@ fn check_estimator(cfg: &AlgoConfig) -> Result<(), ConfigError> {
     let key = "algo.ppo.advantage_estimator";
     let entries = estimator_entries();
     let name = &cfg.ppo.advantage_estimator;
-    if !entries.iter().any(|e| &e.name == name) {
+    if !entries.iter().any(|e| e.name == name) {
         return Err(ConfigError::new(
             key,
             format!(

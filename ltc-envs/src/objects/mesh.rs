@@ -105,7 +105,6 @@ pub fn parse_obj_pieces(text: &str) -> Result<Vec<Vec<Vector>>, String> {
         triangulate: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let (models, _) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |_| {
         Ok((Vec::new(), Default::default()))
