@@ -1,13 +1,14 @@
 //! `ltc-bench render <CONFIG> --out DIR`: orthographic pictures of each throw-catch task's initial scene (hands
 //! as their collision shapes, the object, the goal marker), and optionally an animated GIF of a short episode with
-//! random actions, so a person can check poses and motion by eye.
+//! random actions — or, with `--policy <RUN_DIR>`, with a trained run's deterministic policy — so a person can check
+//! poses and motion by eye.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
-use ltc_core::{Env, rng_for};
+use ltc_core::{ActMode, Agent, Env, rng_for};
 use ltc_envs::catch::{CatchConfig, Owner, SceneOutline, Task, build_catch_env, scene_outline};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -15,6 +16,7 @@ use plotters::style::{FontStyle, register_font};
 use rand::RngExt;
 
 use crate::cmd_catch::load_env_config;
+use crate::config::InputError;
 
 /// `ltc-bench render <CONFIG> --out DIR`.
 #[derive(Args, Debug, Clone)]
@@ -35,6 +37,10 @@ pub struct RenderArgs {
     /// actions from the side view, seed 0. 0 writes no GIF.
     #[arg(long, default_value_t = 0)]
     pub gif_steps: usize,
+    /// Drive the GIF's episode with this finished run's deterministic policy (its `policy/` folder) instead of
+    /// random actions. CONFIG must be the run's task: for example `<RUN_DIR>/config.resolved.toml`.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with = "all_tasks")]
+    pub policy: Option<PathBuf>,
 }
 
 /// An orthographic view: the world axes mapped to image right and image up, and the direction towards the viewer.
@@ -249,9 +255,13 @@ fn draw_png(scene: &SceneOutline, title: &str, view: &View, size: u32, path: &Pa
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
-/// The scenes of one random-action episode from the env's seed-0 reset: the initial one, then one per control step
-/// until the episode ends or `steps` are done.
-fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Result<Vec<SceneOutline>> {
+/// The scenes of one episode from the env's seed-0 reset, with `policy`'s deterministic actions or uniformly random
+/// ones: the initial scene, then one per control step until the episode ends or `steps` are done.
+fn episode_scenes(
+    env: &mut ltc_envs::catch::CatchEnv,
+    steps: usize,
+    mut policy: Option<&mut Box<dyn Agent>>,
+) -> Result<Vec<SceneOutline>> {
     let spec = env.spec().clone();
     let mut obs = vec![0.0; spec.obs_dim];
     env.reset(Some(0), &mut obs).context("resetting the env")?;
@@ -259,9 +269,12 @@ fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Result<V
     let mut scenes = vec![scene_outline(env)];
     let mut action = vec![0.0; spec.act_dim];
     for _ in 0..steps {
-        action
-            .iter_mut()
-            .for_each(|a| *a = rng.random_range(-1.0f32..=1.0));
+        match policy.as_mut() {
+            Some(agent) => action = agent.act(&obs, ActMode::Deterministic)?,
+            None => action
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0f32..=1.0)),
+        }
         let out = env
             .step(&action, &mut obs)
             .with_context(|| format!("stepping the env (step {})", scenes.len()))?;
@@ -271,6 +284,26 @@ fn episode_scenes(env: &mut ltc_envs::catch::CatchEnv, steps: usize) -> Result<V
         }
     }
     Ok(scenes)
+}
+
+/// The agent of `config` (a run's resolved config) for envs of `spec`, with the run's final policy loaded from
+/// `dir/policy`.
+fn load_policy(config: &Path, dir: &Path, spec: &ltc_core::EnvSpec) -> Result<Box<dyn Agent>> {
+    let cfg = crate::config::load(config, &[])?;
+    let mut agent = ltc_algos::build_agent(&cfg.algo, spec, 1, 0)
+        .map_err(|e| InputError::new(config.display().to_string(), e.to_string()))?;
+    let policy = dir.join(crate::run::POLICY_DIR);
+    if !policy.is_dir() {
+        return Err(InputError::new(
+            policy.display().to_string(),
+            "no policy folder (a run writes it when it finishes)",
+        )
+        .into());
+    }
+    agent
+        .load_policy(&policy)
+        .with_context(|| format!("loading {}", policy.display()))?;
+    Ok(agent)
 }
 
 /// The GIF palette: the 6 × 6 × 6 colour cube (levels 0, 51, …, 255).
@@ -328,6 +361,14 @@ pub fn run_render(args: &RenderArgs) -> Result<()> {
     )
     .map_err(|_| anyhow!("the embedded Ubuntu Light font failed to load"))?;
     let cfg = load_env_config(&args.config)?;
+    if args.policy.is_some() && args.gif_steps == 0 {
+        return Err(InputError::new(
+            "--policy",
+            "drives the GIF's episode: give --gif-steps N too",
+        )
+        .into());
+    }
+    let mut policy: Option<Box<dyn Agent>> = None;
     let tasks: Vec<Task> = match Task::from_id(&cfg.id) {
         Some(t) if !args.all_tasks => vec![t],
         _ => Task::ALL.to_vec(),
@@ -354,9 +395,12 @@ pub fn run_render(args: &RenderArgs) -> Result<()> {
             .with_context(|| format!("drawing {}", path.display()))?;
             writeln!(out, "{}", path.display())?;
         }
+        if let Some(dir) = &args.policy {
+            policy = Some(load_policy(&args.config, dir, env.spec())?);
+        }
         if args.gif_steps > 0 {
-            let scenes = episode_scenes(&mut env, args.gif_steps)
-                .with_context(|| format!("{}: random-action episode", task.id()))?;
+            let scenes = episode_scenes(&mut env, args.gif_steps, policy.as_mut())
+                .with_context(|| format!("{}: the GIF's episode", task.id()))?;
             let path = args.out.join(format!("{}_episode.gif", task.id()));
             ltc_core::write_atomic_with(&path, |tmp| {
                 draw_gif(&scenes, &title, &VIEWS[0], args.size, tmp)

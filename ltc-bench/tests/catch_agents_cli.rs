@@ -1,0 +1,118 @@
+//! Every algorithm on a catch task through the CLI (a smoke budget: it runs, writes its metrics and its policy), and
+//! `render --policy` drawing a GIF of a trained run's deterministic episode.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ltc-bench"))
+        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."))
+        .env("RUST_LOG", "warn")
+        .args(args)
+        .output()
+        .expect("run ltc-bench")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+const SMALL: &[&str] = &[
+    "--set",
+    "train.num_envs=9",
+    "--set",
+    "eval.num_envs=9",
+    "--set",
+    "eval.episodes=9",
+    "--set",
+    "train.eval_every_steps=0",
+    "--set",
+    "train.checkpoint_every_steps=0",
+    "--set",
+    "train.log_every_steps=72",
+];
+
+fn smoke(config: &str, out: &PathBuf, extra: &[&str]) -> PathBuf {
+    let mut args = vec!["run", config, "--out", out.to_str().expect("path")];
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{config} {extra:?}: {}", text(&o));
+    let name = std::fs::read_dir(out)
+        .expect("out")
+        .next()
+        .expect("experiment")
+        .expect("entry")
+        .path();
+    let dir = name.join("seed_0");
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics");
+    assert!(metrics.lines().count() >= 3, "{metrics}");
+    assert!(dir.join("policy").is_dir(), "{}", dir.display());
+    dir
+}
+
+#[test]
+fn ltc_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
+    let base = std::env::temp_dir().join(format!("ltc-catch-agents-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let ltc = smoke(
+        "configs/ablation_a.toml",
+        &base.join("ltc"),
+        &["--set", "train.total_env_steps=576"],
+    );
+    let metrics = std::fs::read_to_string(ltc.join("metrics.csv")).expect("metrics");
+    assert!(
+        metrics
+            .lines()
+            .next()
+            .is_some_and(|h| h.contains("lyapunov_risk")),
+        "{metrics}"
+    );
+    for algo in ["sac", "ddpg"] {
+        let extra = [
+            "--set",
+            &format!("algo.name=\"{algo}\"") as &str,
+            "--set",
+            "train.total_env_steps=1800",
+            "--set",
+            &format!("algo.{algo}.hidden=[32, 32]"),
+            "--set",
+            &format!("algo.{algo}.batch_size=32"),
+            "--set",
+            &format!("algo.{algo}.buffer_size=5000"),
+            "--set",
+            &format!("algo.{algo}.learning_starts=900"),
+        ];
+        smoke("configs/catch_underarm_ppo.toml", &base.join(algo), &extra);
+    }
+    let gif_dir = base.join("gif");
+    let o = run(&[
+        "render",
+        ltc.join("config.resolved.toml").to_str().expect("path"),
+        "--policy",
+        ltc.to_str().expect("path"),
+        "--out",
+        gif_dir.to_str().expect("path"),
+        "--gif-steps",
+        "5",
+        "--size",
+        "200",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(gif_dir.join("underarm_episode.gif").is_file());
+    // --policy without --gif-steps is bad input.
+    let o = run(&[
+        "render",
+        ltc.join("config.resolved.toml").to_str().expect("path"),
+        "--policy",
+        ltc.to_str().expect("path"),
+        "--out",
+        gif_dir.to_str().expect("path"),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    std::fs::remove_dir_all(&base).ok();
+}
