@@ -82,6 +82,14 @@ pub fn bias_act(y: &mut [f32], bias: &[f32], act: Option<Activation>) {
     );
 }
 
+/// Applies `act` to every element of `y` in place.
+pub fn activate(y: &mut [f32], act: Activation) {
+    pulp::Arch::new().dispatch(
+        #[inline(always)]
+        || y.iter_mut().for_each(|v| *v = apply(act, *v)),
+    );
+}
+
 /// Multiplies the upstream gradient `d` by the activation's derivative, given the activation's output `y`.
 pub fn act_backward(d: &mut [f32], y: &[f32], act: Activation) {
     pulp::Arch::new().dispatch(

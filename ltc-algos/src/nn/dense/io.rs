@@ -105,6 +105,11 @@ impl TensorFile {
             .collect())
     }
 
+    /// Whether the file holds a tensor named `name`.
+    pub fn contains(&self, name: &str) -> bool {
+        self.parsed().is_ok_and(|st| st.tensor(name).is_ok())
+    }
+
     /// The metadata entry `key`.
     pub fn metadata(&self, key: &str) -> CoreResult<String> {
         let (_, meta) =

@@ -1,5 +1,7 @@
-//! A hand-written dense MLP engine on plain `f32` slices: products through `gemm` (or small loops for tiny
-//! shapes), a manual backward pass, Adam over flat slices with global norm clipping, and safetensors I/O.
+//! A hand-written dense network engine on plain `f32` slices: the plain MLP ([`DenseMlp`]), layer sequences with
+//! BatchNorm1d and the penultimate L2 normalisation ([`DenseNet`], the LTC paper's shape in [`DenseNet::ltc`]),
+//! either behind [`Network`]; products through `gemm` (or small loops for tiny shapes), a manual backward pass,
+//! Adam over flat slices with global norm clipping, and safetensors I/O.
 //!
 //! Determinism: no thread pool is used; the same inputs on the same CPU give the same bits.
 
@@ -8,6 +10,8 @@ mod adam;
 mod io;
 mod matmul;
 mod mlp;
+mod net;
+mod network;
 #[cfg(test)]
 mod tests;
 
@@ -16,3 +20,7 @@ pub use adam::{Adam, AdamHyper, clip_grad_norm};
 pub use io::{NamedTensor, TensorFile, load_tensors, save_tensors};
 pub use matmul::{Kernel, MatRef, SMALL_PRODUCT, matmul, matmul_with};
 pub use mlp::DenseMlp;
+pub use net::{
+    BN_EPS, BN_MOMENTUM, DenseNet, L2_EPS, LTC_HIDDEN_GAIN, Layer, ltc_layers, mlp_layers,
+};
+pub use network::Network;

@@ -1,0 +1,146 @@
+//! `Network`: the plain MLP ([`DenseMlp`]) or the LTC paper's normalised network ([`DenseNet::ltc`]) behind one
+//! type, so that an agent holds either as its configuration says.
+
+use ltc_core::{CoreResult, SeedStream};
+
+use super::io::{NamedTensor, TensorFile};
+use super::{DenseMlp, DenseNet};
+use crate::nn::Activation;
+
+/// An actor, critic or other network of an agent.
+#[derive(Debug, Clone)]
+pub enum Network {
+    /// Linear → activation blocks and a Linear output.
+    Mlp(DenseMlp),
+    /// Linear → BatchNorm1d → ELU blocks, the penultimate L2 normalisation and a Linear output.
+    Ltc(DenseNet),
+}
+
+impl Network {
+    /// With `normalization`, [`DenseNet::ltc`] (its hidden gain is [`super::LTC_HIDDEN_GAIN`]; `activation` must be
+    /// ELU, which the callers' configs check); else [`DenseMlp::new`] with sizes `input, hidden…, output` and gain
+    /// `hidden_gain` on the hidden layers. Both draw the same weights from `rng` for the same sizes and gains.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        input: usize,
+        hidden: &[usize],
+        output: usize,
+        activation: Activation,
+        normalization: bool,
+        hidden_gain: f32,
+        out_gain: f32,
+        rng: &mut SeedStream,
+    ) -> Self {
+        if normalization {
+            Network::Ltc(DenseNet::ltc(input, hidden, output, out_gain, rng))
+        } else {
+            let mut sizes = vec![input];
+            sizes.extend_from_slice(hidden);
+            sizes.push(output);
+            Network::Mlp(DenseMlp::new(&sizes, activation, hidden_gain, out_gain, rng))
+        }
+    }
+
+    /// Whether this is the normalised network (BatchNorm: training and evaluation modes differ).
+    pub fn is_normalized(&self) -> bool {
+        matches!(self, Network::Ltc(_))
+    }
+
+    /// Input width.
+    pub fn input_dim(&self) -> usize {
+        match self {
+            Network::Mlp(n) => n.input_dim(),
+            Network::Ltc(n) => n.input_dim(),
+        }
+    }
+
+    /// Output width.
+    pub fn output_dim(&self) -> usize {
+        match self {
+            Network::Mlp(n) => n.output_dim(),
+            Network::Ltc(n) => n.output_dim(),
+        }
+    }
+
+    /// Evaluation-mode inference (BatchNorm with its running statistics).
+    pub fn forward(&mut self, x: &[f32]) -> &[f32] {
+        match self {
+            Network::Mlp(n) => n.forward(x),
+            Network::Ltc(n) => n.forward(x),
+        }
+    }
+
+    /// Training-mode forward pass kept for [`Self::backward`] (BatchNorm with the batch's statistics, running
+    /// statistics moved).
+    pub fn forward_train(&mut self, x: &[f32]) -> &[f32] {
+        match self {
+            Network::Mlp(n) => n.forward_train(x),
+            Network::Ltc(n) => n.forward_train(x),
+        }
+    }
+
+    /// Training mode's output without moving any running statistic or replacing the kept pass
+    /// ([`DenseNet::forward_batch_stats`]; the plain MLP's [`DenseMlp::forward`]).
+    pub fn forward_batch_stats(&mut self, x: &[f32]) -> &[f32] {
+        match self {
+            Network::Mlp(n) => n.forward(x),
+            Network::Ltc(n) => n.forward_batch_stats(x),
+        }
+    }
+
+    /// Back-propagates through the last [`Self::forward_train`] (see [`DenseMlp::backward`]).
+    pub fn backward(&mut self, d_out: &[f32], d_input: Option<&mut Vec<f32>>) {
+        match self {
+            Network::Mlp(n) => n.backward(d_out, d_input),
+            Network::Ltc(n) => n.backward(d_out, d_input),
+        }
+    }
+
+    /// All trained parameters.
+    pub fn params(&self) -> &[f32] {
+        match self {
+            Network::Mlp(n) => n.params(),
+            Network::Ltc(n) => n.params(),
+        }
+    }
+
+    /// Accumulated gradients.
+    pub fn grads(&self) -> &[f32] {
+        match self {
+            Network::Mlp(n) => n.grads(),
+            Network::Ltc(n) => n.grads(),
+        }
+    }
+
+    /// Parameters and gradients at once (for an optimiser step).
+    pub fn params_and_grads(&mut self) -> (&mut [f32], &mut [f32]) {
+        match self {
+            Network::Mlp(n) => n.params_and_grads(),
+            Network::Ltc(n) => n.params_and_grads(),
+        }
+    }
+
+    /// Sets every gradient to zero.
+    pub fn zero_grad(&mut self) {
+        match self {
+            Network::Mlp(n) => n.zero_grad(),
+            Network::Ltc(n) => n.zero_grad(),
+        }
+    }
+
+    /// Parameters (and BatchNorm statistics) as named tensors.
+    pub fn named_tensors(&self, prefix: &str) -> Vec<NamedTensor<'_>> {
+        match self {
+            Network::Mlp(n) => n.named_tensors(prefix),
+            Network::Ltc(n) => n.named_tensors(prefix),
+        }
+    }
+
+    /// Loads what [`Self::named_tensors`] wrote with the same prefix.
+    pub fn load_named(&mut self, file: &TensorFile, prefix: &str) -> CoreResult<()> {
+        match self {
+            Network::Mlp(n) => n.load_named(file, prefix),
+            Network::Ltc(n) => n.load_named(file, prefix),
+        }
+    }
+}
