@@ -62,8 +62,13 @@ pub struct PpoConfig {
     pub actor_hidden: Vec<usize>,
     /// Hidden layer sizes of the value network.
     pub critic_hidden: Vec<usize>,
-    /// Hidden activation of both networks.
+    /// Hidden activation of both networks (`elu` when `normalization` is on).
     pub activation: Activation,
+    /// The LTC paper's "network structure parameter normalization" (ablation c): actor and critic become
+    /// Linear → BatchNorm1d → ELU blocks of the `actor_hidden` / `critic_hidden` sizes, the penultimate L2
+    /// normalisation of Bjorck et al. 2021 and a Linear output ([`crate::nn::dense::DenseNet::ltc`]). False: the
+    /// plain MLP (our default, PPO as Bi-DexHands).
+    pub normalization: bool,
     /// Initial standard deviation of the state-independent Gaussian policy (Bi-DexHands: 0.8).
     pub init_std: f32,
 }
@@ -93,6 +98,7 @@ impl Default for PpoConfig {
             actor_hidden: vec![1024, 1024, 512],
             critic_hidden: vec![1024, 1024, 512],
             activation: Activation::Elu,
+            normalization: false,
             init_std: 0.8,
         }
     }
@@ -126,6 +132,17 @@ impl PpoConfig {
                     "allowed: a non-empty list of positive layer sizes",
                 ));
             }
+        }
+        if self.normalization && self.activation != Activation::Elu {
+            return Err(ConfigError::new(
+                k("activation"),
+                format!(
+                    "`{}` with {} = true; allowed: elu (the normalised network's blocks are Linear → BatchNorm1d → \
+                     ELU)",
+                    format!("{:?}", self.activation).to_lowercase(),
+                    k("normalization")
+                ),
+            ));
         }
         Ok(())
     }

@@ -9,7 +9,7 @@ use ltc_core::rng_for;
 
 use super::loss::*;
 use super::{ActorCritic, HALF_LN_2PI, PpoConfig};
-use crate::nn::dense::DenseMlp;
+use crate::nn::dense::Network;
 use crate::nn::{Activation, Mlp, from_rows, to_vec, train_device, vector};
 
 #[test]
@@ -97,7 +97,10 @@ fn randn(n: usize, seed: u64, scale: f32) -> Vec<f32> {
 }
 
 /// A burn `Mlp` holding the dense MLP's weights (autodiff device).
-fn burn_copy(net: &DenseMlp) -> Mlp {
+fn burn_copy(net: &Network) -> Mlp {
+    let Network::Mlp(net) = net else {
+        panic!("the oracle is a plain MLP")
+    };
     let dev = train_device();
     let s = net.sizes().to_vec();
     let mut m = Mlp::new(

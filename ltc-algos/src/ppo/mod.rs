@@ -1,6 +1,18 @@
 //! Proximal Policy Optimization (Schulman et al. 2017) with a clipped surrogate, GAE through the
 //! [`ltc_core::AdvantageEstimator`] trait, running observation normalisation, global gradient-norm clipping and a
 //! fixed or KL-adaptive learning rate. The runner owns the loop; this module owns the update.
+//!
+//! With `normalization` (the LTC paper's ablation c) actor and critic hold BatchNorm layers. Acting, evaluation,
+//! the rollout and its bootstrap values use evaluation mode (running statistics); the update's forward and
+//! backward passes use training mode (each minibatch's own statistics, running statistics moved, as PyTorch's
+//! `net.train()`). The ratio π_θ(a|s) / π_old(a|s) must compare the same function of θ, so the log-probabilities
+//! recorded while acting (evaluation mode) are not used as π_old: at the start of the update, before any step,
+//! log π_old and V_old (for the value clipping) are recomputed in training mode with the pre-update weights for
+//! every minibatch of every epoch (the minibatches are drawn up front), without moving the running statistics.
+//! The first step's ratio is then exactly 1 and clipping and the KL measure only what the update changed, not the
+//! gap between the two modes. Chosen over updating in evaluation mode (running statistics frozen), which would
+//! leave the running statistics unlearned, or would need a second pass to move them. GAE keeps the rollout's
+//! (evaluation-mode) values, as they are what the policy acted with.
 
 mod config;
 mod loss;

@@ -1,12 +1,13 @@
 //! The actor-critic of PPO: a diagonal Gaussian policy with a state-independent log-std, and a value network, all
-//! on the dense engine ([`crate::nn::dense`]).
+//! on the dense engine ([`crate::nn::dense`]): plain MLPs, or with `normalization` the LTC paper's BatchNorm network.
 
 use std::path::Path;
 
-use ltc_core::{CoreResult, SeedStream};
+use ltc_core::{CoreError, CoreResult, SeedStream};
 
 use super::config::PpoConfig;
-use crate::nn::dense::{DenseMlp, NamedTensor, load_tensors, save_tensors};
+use super::loss::gaussian_log_probs;
+use crate::nn::dense::{NamedTensor, Network, load_tensors, save_tensors};
 
 /// ln(2π) / 2.
 pub const HALF_LN_2PI: f32 = 0.918_938_5;
@@ -15,9 +16,9 @@ pub const HALF_LN_2PI: f32 = 0.918_938_5;
 #[derive(Debug, Clone)]
 pub struct ActorCritic {
     /// μ(s).
-    pub actor: DenseMlp,
+    pub actor: Network,
     /// V(s).
-    pub critic: DenseMlp,
+    pub critic: Network,
     /// log σ, one per action dimension.
     pub log_std: Vec<f32>,
     /// ∂loss/∂log σ.
@@ -28,21 +29,12 @@ impl ActorCritic {
     /// Builds the networks for the given dimensions (orthogonal init: gain √2 hidden, 0.01 policy output,
     /// 1 value output, as Bi-DexHands and SB3). Draws actor then critic from `rng`, as the burn version did.
     pub fn new(cfg: &PpoConfig, obs_dim: usize, act_dim: usize, rng: &mut SeedStream) -> Self {
-        let sizes = |hidden: &[usize], out: usize| {
-            let mut s = vec![obs_dim];
-            s.extend_from_slice(hidden);
-            s.push(out);
-            s
+        let net = |hidden: &[usize], out: usize, out_gain: f32, rng: &mut SeedStream| {
+            let (act, norm) = (cfg.activation, cfg.normalization);
+            Network::new(obs_dim, hidden, out, act, norm, 2f32.sqrt(), out_gain, rng)
         };
-        let g = 2f32.sqrt();
-        let actor = DenseMlp::new(
-            &sizes(&cfg.actor_hidden, act_dim),
-            cfg.activation,
-            g,
-            0.01,
-            rng,
-        );
-        let critic = DenseMlp::new(&sizes(&cfg.critic_hidden, 1), cfg.activation, g, 1.0, rng);
+        let actor = net(&cfg.actor_hidden, act_dim, 0.01, rng);
+        let critic = net(&cfg.critic_hidden, 1, 1.0, rng);
         Self {
             actor,
             critic,
@@ -67,12 +59,34 @@ impl ActorCritic {
         self.log_std_grad.fill(0.0);
     }
 
+    /// Whether actor and critic are the normalised (BatchNorm) networks.
+    pub fn is_normalized(&self) -> bool {
+        self.actor.is_normalized()
+    }
+
+    /// log π(a|s) and V(s) of rows `obs` in training mode (BatchNorm with the statistics of this batch) without
+    /// moving any running statistic: the "old" values PPO's ratio and value clipping compare with (see
+    /// [`super`]'s docs). For plain MLPs the same as evaluation mode.
+    pub fn batch_stat_outputs(
+        &mut self,
+        obs: &[f32],
+        actions: &[f32],
+        log_probs: &mut Vec<f32>,
+        values: &mut Vec<f32>,
+    ) {
+        let mean = self.actor.forward_batch_stats(obs);
+        gaussian_log_probs(mean, &self.log_std, actions, log_probs);
+        values.clear();
+        values.extend_from_slice(self.critic.forward_batch_stats(obs));
+    }
+
     /// Entropy of the Gaussian (the same for every state): Σ (½ + ½ ln 2π + log σ).
     pub fn entropy(&self) -> f32 {
         self.log_std.iter().map(|s| s + 0.5 + HALF_LN_2PI).sum()
     }
 
-    /// Writes all parameters to `path` (safetensors: `actor.layers.*`, `critic.layers.*`, `log_std`) atomically.
+    /// Writes all parameters to `path` (safetensors: `actor.layers.*`, `critic.layers.*`, `log_std`; with
+    /// normalization also the BatchNorm running statistics, `*.running_mean` / `*.running_var`) atomically.
     pub fn save(&self, path: &Path) -> CoreResult<()> {
         let mut tensors = self.actor.named_tensors("actor.");
         tensors.extend(self.critic.named_tensors("critic."));
@@ -84,9 +98,23 @@ impl ActorCritic {
         save_tensors(path, &tensors, None)
     }
 
-    /// Reads parameters written by [`Self::save`]; every shape must match this model.
+    /// Reads parameters written by [`Self::save`]; every shape must match this model, and a file of the normalised
+    /// network does not load into plain MLPs (nor the reverse).
     pub fn load(&mut self, path: &Path) -> CoreResult<()> {
         let file = load_tensors(path)?;
+        // The first BatchNorm of the normalised actor sits at index 1 (after the first Linear).
+        let saved = file.contains("actor.layers.1.running_mean");
+        if saved != self.is_normalized() {
+            let says = |on: bool| if on { "true" } else { "false" };
+            return Err(CoreError::Checkpoint {
+                path: path.to_owned(),
+                message: format!(
+                    "the policy was saved with algo.ppo.normalization = {}, this agent has {}",
+                    says(saved),
+                    says(self.is_normalized())
+                ),
+            });
+        }
         let log_std = file.get("log_std", &[self.log_std.len()])?;
         let (mut actor, mut critic) = (self.actor.clone(), self.critic.clone());
         actor.load_named(&file, "actor.")?;

@@ -1,10 +1,11 @@
 //! One PPO update: advantages, then `num_epochs` passes of `num_minibatches` clipped-surrogate steps, each a dense
 //! forward, the hand-written loss gradient ([`super::loss::ppo_loss`]), a backward pass, global norm clipping and
-//! one Adam step over actor, critic and log σ together.
+//! one Adam step over actor, critic and log σ together. With `normalization`, the old log-probabilities and values
+//! are first recomputed in training mode, minibatch by minibatch (see [`super`]).
 
-use ltc_core::{CoreResult, EstimatorParams, UpdateStats, minibatch_indices};
+use ltc_core::{CoreResult, EstimatorParams, RolloutBuffer, UpdateStats, minibatch_indices};
 
-use super::PpoAgent;
+use super::{ActorCritic, PpoAgent};
 use super::config::LrSchedule;
 use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, ppo_loss};
 use crate::nn::dense::clip_grad_norm;
@@ -62,6 +63,31 @@ struct Batch {
     log_probs: Vec<f32>,
 }
 
+/// log π_old(a|s) and V_old(s) of every minibatch of `plan` (epochs × minibatches × rows) in training mode, with
+/// the weights before the update's first step (BatchNorm with each minibatch's own statistics; see [`super`]).
+fn batch_stat_old_outputs(
+    model: &mut ActorCritic,
+    buf: &RolloutBuffer,
+    (d, a): (usize, usize),
+    plan: &[Vec<Vec<usize>>],
+) -> Vec<Vec<(Vec<f32>, Vec<f32>)>> {
+    let (mut obs, mut actions) = (Vec::new(), Vec::new());
+    plan.iter()
+        .map(|epoch| {
+            epoch
+                .iter()
+                .map(|idx| {
+                    gather_into(&mut obs, &buf.obs, d, idx);
+                    gather_into(&mut actions, &buf.actions, a, idx);
+                    let (mut lp, mut v) = (Vec::new(), Vec::new());
+                    model.batch_stat_outputs(&obs, &actions, &mut lp, &mut v);
+                    (lp, v)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
     let cfg = agent.cfg.clone();
     let buf = &agent.buffer;
@@ -78,15 +104,25 @@ pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
         entropy_coef: cfg.entropy_coef,
     };
     let model = &mut agent.model;
+    let plan: Vec<Vec<Vec<usize>>> = (0..cfg.num_epochs)
+        .map(|_| minibatch_indices(len, cfg.num_minibatches, &mut agent.shuffle_rng))
+        .collect();
+    let old = model
+        .is_normalized()
+        .then(|| batch_stat_old_outputs(model, buf, (d, a), &plan));
     let (mut mb, mut grads, mut sums) = (Batch::default(), LossGrads::default(), Sums::default());
-    for _ in 0..cfg.num_epochs {
-        for idx in minibatch_indices(len, cfg.num_minibatches, &mut agent.shuffle_rng) {
-            gather_into(&mut mb.obs, &buf.obs, d, &idx);
-            gather_into(&mut mb.actions, &buf.actions, a, &idx);
-            gather_into(&mut mb.old_log_probs, &buf.log_probs, 1, &idx);
-            gather_into(&mut mb.old_values, &buf.values, 1, &idx);
-            gather_into(&mut mb.returns, &est.returns, 1, &idx);
-            gather_into(&mut mb.advantages, &adv, 1, &idx);
+    for (e, epoch) in plan.iter().enumerate() {
+        for (k, idx) in epoch.iter().enumerate() {
+            gather_into(&mut mb.obs, &buf.obs, d, idx);
+            gather_into(&mut mb.actions, &buf.actions, a, idx);
+            if let Some(old) = &old {
+                (mb.old_log_probs, mb.old_values) = old[e][k].clone();
+            } else {
+                gather_into(&mut mb.old_log_probs, &buf.log_probs, 1, idx);
+                gather_into(&mut mb.old_values, &buf.values, 1, idx);
+            }
+            gather_into(&mut mb.returns, &est.returns, 1, idx);
+            gather_into(&mut mb.advantages, &adv, 1, idx);
 
             let mean = model.actor.forward_train(&mb.obs);
             let values = model.critic.forward_train(&mb.obs);

@@ -17,9 +17,9 @@ pub enum Network {
 }
 
 impl Network {
-    /// With `normalization`, [`DenseNet::ltc`] (its hidden gain is [`super::LTC_HIDDEN_GAIN`]; `activation` must be
-    /// ELU, which the callers' configs check); else [`DenseMlp::new`] with sizes `input, hidden…, output` and gain
-    /// `hidden_gain` on the hidden layers. Both draw the same weights from `rng` for the same sizes and gains.
+    /// With `normalization`, the LTC shape ([`super::ltc_layers`]; `activation` is ignored there, the callers'
+    /// configs require ELU); else [`DenseMlp::new`] with sizes `input, hidden…, output`. Linear weights orthogonal
+    /// with gain `hidden_gain` (hidden) and `out_gain` (output): both draw the same weights from `rng`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         input: usize,
@@ -32,7 +32,8 @@ impl Network {
         rng: &mut SeedStream,
     ) -> Self {
         if normalization {
-            Network::Ltc(DenseNet::ltc(input, hidden, output, out_gain, rng))
+            let layers = super::ltc_layers(input, hidden, output);
+            Network::Ltc(DenseNet::new(input, layers, hidden_gain, out_gain, rng))
         } else {
             let mut sizes = vec![input];
             sizes.extend_from_slice(hidden);
