@@ -105,13 +105,19 @@ fn the_first_step_of_each_update_has_ratio_one_and_batchnorm_statistics_move() {
                 .get(&format!("{net}.layers.{i}.running_var"), &[dim])
                 .expect("var");
             assert!(mean.iter().all(|&m| m != 0.0), "{net} {i}: {mean:?}");
-            assert!(var.iter().all(|&v| v > 0.0 && v != 1.0), "{net} {i}: {var:?}");
+            assert!(
+                var.iter().all(|&v| v > 0.0 && v != 1.0),
+                "{net} {i}: {var:?}"
+            );
         }
     }
     // Several epochs and minibatches: later steps see the earlier steps' changes, nothing else.
     let mut agent = build_agent(&ppo(true, 4, 4), &spec, 4, 3).expect("agent");
     let kl = metric(&run(agent.as_mut(), 2 * 256, 3), "approx_kl");
-    assert!(kl.iter().all(|k| k.is_finite() && *k > 0.0 && *k < 0.1), "{kl:?}");
+    assert!(
+        kl.iter().all(|k| k.is_finite() && *k > 0.0 && *k < 0.1),
+        "{kl:?}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -144,15 +150,21 @@ fn save_then_load_is_lossless_and_mismatched_networks_are_errors() {
     assert!(metric(&rows, "policy_loss").iter().all(|v| v.is_finite()));
 
     let mut plain = build_agent(&ppo(false, 2, 4), &spec, 4, 1).expect("agent");
-    let err = plain.load(&first).expect_err("a normalised policy into a plain agent");
+    let err = plain
+        .load(&first)
+        .expect_err("a normalised policy into a plain agent");
     assert!(
-        err.to_string().contains("normalization = true, this agent has false"),
+        err.to_string()
+            .contains("normalization = true, this agent has false"),
         "{err}"
     );
     plain.save(&second).expect("save plain");
-    let err = loaded.load(&second).expect_err("a plain policy into a normalised agent");
+    let err = loaded
+        .load(&second)
+        .expect_err("a plain policy into a normalised agent");
     assert!(
-        err.to_string().contains("normalization = false, this agent has true"),
+        err.to_string()
+            .contains("normalization = false, this agent has true"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(first);
@@ -166,5 +178,8 @@ fn normalization_with_another_activation_is_rejected_by_name() {
     cfg.ppo.activation = Activation::Tanh;
     let err = build_agent(&cfg, &spec, 4, 0).err().expect("rejected");
     assert_eq!(err.key, "algo.ppo.activation");
-    assert!(err.to_string().contains("tanh") && err.to_string().contains("elu"), "{err}");
+    assert!(
+        err.to_string().contains("tanh") && err.to_string().contains("elu"),
+        "{err}"
+    );
 }

@@ -43,6 +43,10 @@ pub struct NnBenchArgs {
     /// Also run PyTorch (`shared/peers/torch_mlp.py`, one thread) with this Python (the peers' venv).
     #[arg(long)]
     pub peer_python: Option<PathBuf>,
+    /// Time the LTC network instead (Linear → BatchNorm1d → ELU blocks, the penultimate L2 normalisation, a Linear
+    /// output) on the dense engine only, beside `torch_mlp.py --ltc`.
+    #[arg(long)]
+    pub ltc: bool,
 }
 
 fn emit(v: &serde_json::Value) -> Result<()> {
@@ -153,6 +157,9 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         )
         .into());
     }
+    if args.ltc {
+        return nn_ltc(args, &dims);
+    }
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.max(1))
         .build_global();
@@ -185,6 +192,33 @@ pub fn nn(args: &NnBenchArgs) -> Result<()> {
         p["bench"] = json!("nn");
         p["ratio_ltc_over_peer"] = json!(t.train_step_ms / theirs);
         p["ratio_dense_over_peer"] = json!(dense.train_step_ms / theirs);
+        emit(&p)?;
+    }
+    Ok(())
+}
+
+/// `ltc-bench bench nn --ltc`: one update of the LTC network (training mode) on the dense engine, one thread.
+fn nn_ltc(args: &NnBenchArgs, dims: &[usize]) -> Result<()> {
+    let t = ltc_algos::nn::time_dense_ltc(dims, args.batch, 10);
+    emit(
+        &json!({"bench": "nn", "system": "ltc (dense, gemm)", "network": "ltc", "dims": dims,
+        "batch": args.batch, "threads": 1, "train_step_ms": t.train_step_ms, "forward_ms": t.forward_ms}),
+    )?;
+    if let Some(py) = &args.peer_python {
+        let batch = args.batch.to_string();
+        let peer_args = [
+            "--threads",
+            "1",
+            "--dims",
+            &args.dims,
+            "--batch",
+            &batch,
+            "--ltc",
+        ];
+        let mut p = peer(py, "torch_mlp.py", &peer_args)?;
+        let theirs = p["train_step_ms"].as_f64().unwrap_or(f64::NAN);
+        p["bench"] = json!("nn");
+        p["ratio_dense_over_peer"] = json!(t.train_step_ms / theirs);
         emit(&p)?;
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! Timing of one MLP training step (forward, MSE backward, Adam) and one forward pass, with burn and with the
-//! dense engine on the same initial weights and data, for `ltc-bench bench nn` and the criterion benchmark.
+//! dense engine on the same initial weights and data (and of the LTC network on the dense engine), for
+//! `ltc-bench bench nn` and the criterion benchmark.
 
 use std::time::Instant;
 
@@ -10,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use ltc_core::rng_for;
 
-use super::dense::{Adam, DenseMlp};
+use super::dense::{Adam, DenseMlp, DenseNet, Network};
 use super::{Activation, Mlp, cpu_device, from_rows, train_device};
 
 /// Best-of-`reps` milliseconds of a training step and of a forward pass.
@@ -78,9 +79,9 @@ impl MlpBench {
     }
 }
 
-/// The same problem as [`MlpBench`] on the dense engine ([`super::dense`]).
+/// The same problem as [`MlpBench`] on the dense engine ([`super::dense`]), as the plain MLP or the LTC network.
 pub struct DenseBench {
-    net: DenseMlp,
+    net: Network,
     adam: Adam,
     x: Vec<f32>,
     y: Vec<f32>,
@@ -91,9 +92,35 @@ impl DenseBench {
     /// An MLP with layer sizes `dims` and a batch of `batch` random rows (the same weights and data as
     /// [`MlpBench::new`]).
     pub fn new(dims: &[usize], batch: usize) -> Self {
+        Self::with(dims, batch, false)
+    }
+
+    /// The LTC network ([`DenseNet::ltc`]) with layer sizes `dims` (input, hidden…, output), trained in training
+    /// mode and timed forward in evaluation mode, as `torch_mlp.py --ltc`.
+    pub fn ltc(dims: &[usize], batch: usize) -> Self {
+        Self::with(dims, batch, true)
+    }
+
+    fn with(dims: &[usize], batch: usize, ltc: bool) -> Self {
         let mut rng = rng_for(0, "bench", 0);
-        let net = DenseMlp::new(dims, Activation::Elu, 2f32.sqrt(), 1.0, &mut rng);
         let (din, dout) = (dims[0], dims[dims.len() - 1]);
+        let net = if ltc {
+            Network::Ltc(DenseNet::ltc(
+                din,
+                &dims[1..dims.len() - 1],
+                dout,
+                1.0,
+                &mut rng,
+            ))
+        } else {
+            Network::Mlp(DenseMlp::new(
+                dims,
+                Activation::Elu,
+                2f32.sqrt(),
+                1.0,
+                &mut rng,
+            ))
+        };
         let x = (0..batch * din)
             .map(|_| StandardNormal.sample(&mut rng))
             .collect();
@@ -128,7 +155,7 @@ impl DenseBench {
         (loss / self.y.len().max(1) as f64) as f32
     }
 
-    /// One forward pass; returns the first output.
+    /// One forward pass (evaluation mode); returns the first output.
     pub fn forward(&mut self) -> f32 {
         self.net
             .forward(&self.x)
@@ -168,7 +195,15 @@ pub fn time_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
 
 /// Times the dense engine on the same problem as [`time_mlp`].
 pub fn time_dense_mlp(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
-    let mut b = DenseBench::new(dims, batch);
+    time_dense(DenseBench::new(dims, batch), reps)
+}
+
+/// Times the LTC network on the dense engine ([`DenseBench::ltc`]).
+pub fn time_dense_ltc(dims: &[usize], batch: usize, reps: usize) -> NnTiming {
+    time_dense(DenseBench::ltc(dims, batch), reps)
+}
+
+fn time_dense(mut b: DenseBench, reps: usize) -> NnTiming {
     NnTiming {
         train_step_ms: best_ms(reps, &mut || {
             b.train_step();

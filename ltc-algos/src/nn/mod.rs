@@ -11,7 +11,7 @@ mod init;
 mod mlp;
 mod tensor;
 
-pub use bench::{DenseBench, MlpBench, NnTiming, time_dense_mlp, time_mlp};
+pub use bench::{DenseBench, MlpBench, NnTiming, time_dense_ltc, time_dense_mlp, time_mlp};
 pub use burn::module::{Module, Param};
 pub use burn::tensor::{Device, Tensor, TensorData};
 pub use grad::clip_grad_norm;

@@ -5,9 +5,9 @@
 
 use ltc_core::{CoreResult, EstimatorParams, RolloutBuffer, UpdateStats, minibatch_indices};
 
-use super::{ActorCritic, PpoAgent};
 use super::config::LrSchedule;
 use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, ppo_loss};
+use super::{ActorCritic, PpoAgent};
 use crate::nn::dense::clip_grad_norm;
 
 /// Rows `idx` of a row-major matrix with `width` columns, into `out`.

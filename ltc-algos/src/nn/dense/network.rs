@@ -38,7 +38,13 @@ impl Network {
             let mut sizes = vec![input];
             sizes.extend_from_slice(hidden);
             sizes.push(output);
-            Network::Mlp(DenseMlp::new(&sizes, activation, hidden_gain, out_gain, rng))
+            Network::Mlp(DenseMlp::new(
+                &sizes,
+                activation,
+                hidden_gain,
+                out_gain,
+                rng,
+            ))
         }
     }
 

@@ -61,7 +61,11 @@ impl DenseNet {
         slots(self, prefix)
             .into_iter()
             .map(|s| {
-                let src = if s.buffer { &self.buffers } else { &self.params };
+                let src = if s.buffer {
+                    &self.buffers
+                } else {
+                    &self.params
+                };
                 NamedTensor::new(s.name.clone(), s.shape.clone(), &src[s.range()])
             })
             .collect()

@@ -357,7 +357,12 @@ impl DenseNet {
                 Layer::Linear { input, output } => {
                     let (gw, gb) = g.split_at_mut(input * output);
                     let dm = MatRef::row_major(&cur, batch, output);
-                    matmul(gw, MatRef::row_major(&pass.acts[i], batch, input).t(), dm, true);
+                    matmul(
+                        gw,
+                        MatRef::row_major(&pass.acts[i], batch, input).t(),
+                        dm,
+                        true,
+                    );
                     add_column_sums(gb, &cur);
                     if need_dx {
                         next.resize(batch * input, 0.0);

@@ -133,7 +133,10 @@ fn every_layer_alone_and_the_ltc_network_match_central_differences() {
             "elu",
             DenseNet::from_layers(4, vec![Layer::Act(Activation::Elu)]),
         ),
-        ("l2norm", DenseNet::from_layers(4, vec![Layer::L2Norm { dim: 4 }])),
+        (
+            "l2norm",
+            DenseNet::from_layers(4, vec![Layer::L2Norm { dim: 4 }]),
+        ),
         (
             "ltc",
             DenseNet::ltc(5, &[7, 6, 4], 3, 0.7, &mut rng_for(1, "w", 0)),
@@ -152,7 +155,11 @@ fn gradients_accumulate_and_forward_batch_stats_leaves_the_kept_pass() {
     let c = randn(6 * 2, 3);
     let train = net.forward_train(&x).to_vec();
     let stats = net.buffers().to_vec();
-    assert_eq!(net.forward_batch_stats(&x), train, "same bits as training mode");
+    assert_eq!(
+        net.forward_batch_stats(&x),
+        train,
+        "same bits as training mode"
+    );
     net.forward_batch_stats(&other);
     net.forward(&other);
     assert_eq!(net.buffers(), stats, "neither moves the running statistics");
@@ -256,7 +263,10 @@ fn save_then_load_is_bit_identical_including_running_statistics() {
     for s in 0..3 {
         a.forward_train(&randn(12 * 4, 10 + s));
     }
-    assert!(a.buffers().iter().any(|&v| v != 0.0 && v != 1.0), "stats moved");
+    assert!(
+        a.buffers().iter().any(|&v| v != 0.0 && v != 1.0),
+        "stats moved"
+    );
     a.save(&path).expect("save");
     let mut b = DenseNet::from_layers(4, ltc_layers(4, &[16, 8], 2));
     b.load(&path).expect("load");
@@ -267,10 +277,19 @@ fn save_then_load_is_bit_identical_including_running_statistics() {
     assert_eq!(a.forward(&x), b.forward(&x));
     let mut wrong = DenseNet::from_layers(4, ltc_layers(4, &[16, 4], 2));
     assert!(wrong.load(&path).is_err(), "shape mismatch is an error");
-    let plain = DenseMlp::new(&[4, 16, 8, 2], Activation::Elu, 1.0, 1.0, &mut rng_for(5, "w", 0));
+    let plain = DenseMlp::new(
+        &[4, 16, 8, 2],
+        Activation::Elu,
+        1.0,
+        1.0,
+        &mut rng_for(5, "w", 0),
+    );
     plain.save(&path).expect("save plain");
     let before = bits(b.params());
-    assert!(b.load(&path).is_err(), "a plain MLP file is not an LTC network");
+    assert!(
+        b.load(&path).is_err(),
+        "a plain MLP file is not an LTC network"
+    );
     assert_eq!(bits(b.params()), before, "a failed load changes nothing");
     let _ = std::fs::remove_dir_all(dir);
 }

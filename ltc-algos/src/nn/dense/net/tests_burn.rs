@@ -28,7 +28,8 @@ impl Oracle {
                 Layer::Linear { input, output } => {
                     let mut lin = LinearConfig::new(input, output).init(dev);
                     let (w, b) = p.split_at(input * output);
-                    lin.weight = Param::from_tensor(from_rows(w, input, output, dev).require_grad());
+                    lin.weight =
+                        Param::from_tensor(from_rows(w, input, output, dev).require_grad());
                     lin.bias = Some(Param::from_tensor(vector(b, dev).require_grad()));
                     linears.push(lin);
                 }
