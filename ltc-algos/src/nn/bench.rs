@@ -105,13 +105,13 @@ impl DenseBench {
         let mut rng = rng_for(0, "bench", 0);
         let (din, dout) = (dims[0], dims[dims.len() - 1]);
         let net = if ltc {
-            Network::Ltc(DenseNet::ltc(
+            Network::Ltc(Box::new(DenseNet::ltc(
                 din,
                 &dims[1..dims.len() - 1],
                 dout,
                 1.0,
                 &mut rng,
-            ))
+            )))
         } else {
             Network::Mlp(DenseMlp::new(
                 dims,

@@ -12,8 +12,9 @@ use crate::nn::Activation;
 pub enum Network {
     /// Linear → activation blocks and a Linear output.
     Mlp(DenseMlp),
-    /// Linear → BatchNorm1d → ELU blocks, the penultimate L2 normalisation and a Linear output.
-    Ltc(DenseNet),
+    /// Linear → BatchNorm1d → ELU blocks, the penultimate L2 normalisation and a Linear output (boxed: it holds
+    /// more scratch than the MLP).
+    Ltc(Box<DenseNet>),
 }
 
 impl Network {
@@ -33,7 +34,13 @@ impl Network {
     ) -> Self {
         if normalization {
             let layers = super::ltc_layers(input, hidden, output);
-            Network::Ltc(DenseNet::new(input, layers, hidden_gain, out_gain, rng))
+            Network::Ltc(Box::new(DenseNet::new(
+                input,
+                layers,
+                hidden_gain,
+                out_gain,
+                rng,
+            )))
         } else {
             let mut sizes = vec![input];
             sizes.extend_from_slice(hidden);
