@@ -126,8 +126,21 @@ fn lyapunov_critic_trains_and_k_follows_the_budget() {
 
 #[test]
 fn save_and_load_continue_bit_identically() {
-    let cfg = algo("ltc", "hybrid", [0.6, 0.2, 0.2]);
-    let dir = std::env::temp_dir().join(format!("ltc-agent-save-{}", std::process::id()));
+    let plain = algo("ltc", "hybrid", [0.6, 0.2, 0.2]);
+    let mut normalized = plain.clone();
+    normalized.ppo.normalization = true;
+    for cfg in [plain, normalized] {
+        continue_after_load(&cfg);
+    }
+}
+
+fn continue_after_load(cfg: &AlgoConfig) {
+    let cfg = cfg.clone();
+    let dir = std::env::temp_dir().join(format!(
+        "ltc-agent-save-{}-{}",
+        std::process::id(),
+        cfg.ppo.normalization
+    ));
     let mut env = vec_env(2);
     let mut a = build_agent(&cfg, env.spec(), 2, 4).expect("agent");
     let mut b = build_agent(&cfg, env.spec(), 2, 9).expect("agent");

@@ -10,7 +10,8 @@
 //!    progress, from the runner's [`Agent::set_progress`]) and runs PPO's update with it.
 //!
 //! With `beta2 = 0` V_L is neither trained nor evaluated (A_L is unused), so PPO + the intrinsic advantage costs
-//! nothing extra. All observations fed to V_L go through PPO's observation normaliser, as the actor's do.
+//! nothing extra. All observations fed to V_L go through PPO's observation normaliser, as the actor's do, and
+//! `algo.ppo.normalization` (ablation c) gives V_L the same normalised network shape as the actor and critic.
 
 use std::path::Path;
 
@@ -88,6 +89,7 @@ impl LtcAgent {
                 spec.obs_dim,
                 &cfg.lyapunov.hidden,
                 Activation::Elu,
+                ppo.config().normalization,
                 &mut init,
             );
             Some(Lyapunov {

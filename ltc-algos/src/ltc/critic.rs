@@ -10,12 +10,12 @@ use ltc_core::{CoreError, CoreResult, SeedStream};
 
 use super::risk::{LyapunovRisk, lyapunov_risk};
 use crate::nn::Activation;
-use crate::nn::dense::{Adam, DenseMlp, clip_grad_norm, load_tensors, save_tensors};
+use crate::nn::dense::{Adam, Network, clip_grad_norm, load_tensors, save_tensors};
 
 /// V_L with its optimiser.
 #[derive(Debug, Clone)]
 pub struct LyapunovCritic {
-    net: DenseMlp,
+    net: Network,
     adam: Adam,
     obs_dim: usize,
     /// Rows of the last step's `[s_t; s_{t+1}; s*]` stack (reused).
@@ -24,17 +24,26 @@ pub struct LyapunovCritic {
 
 impl LyapunovCritic {
     /// A critic for `obs_dim` inputs with hidden sizes `hidden` (orthogonal init, gain √2 hidden and 1 output, as
-    /// the value network), drawn from `rng`.
+    /// the value network), drawn from `rng`. With `normalization` it is the paper's Lyapunov network: Linear →
+    /// BatchNorm1d → ELU blocks, the penultimate L2 normalisation and a Linear output (training steps use batch
+    /// statistics over the stacked `[s_t; s_{t+1}; s*]` rows, [`Self::values`] the running ones).
     pub fn new(
         obs_dim: usize,
         hidden: &[usize],
         activation: Activation,
+        normalization: bool,
         rng: &mut SeedStream,
     ) -> Self {
-        let mut sizes = vec![obs_dim];
-        sizes.extend_from_slice(hidden);
-        sizes.push(1);
-        let net = DenseMlp::new(&sizes, activation, 2f32.sqrt(), 1.0, rng);
+        let net = Network::new(
+            obs_dim,
+            hidden,
+            1,
+            activation,
+            normalization,
+            2f32.sqrt(),
+            1.0,
+            rng,
+        );
         let adam = Adam::new(&[net.params().len()]);
         Self {
             net,
@@ -45,7 +54,7 @@ impl LyapunovCritic {
     }
 
     /// The network (for inspection and tests).
-    pub fn net(&self) -> &DenseMlp {
+    pub fn net(&self) -> &Network {
         &self.net
     }
 
@@ -130,7 +139,7 @@ mod tests {
     #[test]
     fn learns_a_lyapunov_function_of_a_stable_linear_system() {
         let mut rng = rng_for(7, "test", 0);
-        let mut critic = LyapunovCritic::new(2, &[32, 32], Activation::Elu, &mut rng);
+        let mut critic = LyapunovCritic::new(2, &[32, 32], Activation::Elu, false, &mut rng);
         let mut data = rng_for(7, "data", 0);
         let (mut first, mut last) = (None, 0.0);
         for _ in 0..600 {
@@ -157,12 +166,12 @@ mod tests {
     fn save_load_round_trip_continues_bit_identically() {
         let dir = std::env::temp_dir().join(format!("ltc_lyap_{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("dir");
-        let mut a = LyapunovCritic::new(2, &[8], Activation::Elu, &mut rng_for(1, "t", 0));
+        let mut a = LyapunovCritic::new(2, &[8], Activation::Elu, false, &mut rng_for(1, "t", 0));
         let (obs, next) = ([0.5f32, -0.2, 0.1, 0.9], [0.4f32, -0.1, 0.0, 0.7]);
         a.train_step(&obs, &next, &[0.0, 0.0], 0.1, 1e-2, 1.0)
             .expect("step");
         a.save(&dir).expect("save");
-        let mut b = LyapunovCritic::new(2, &[8], Activation::Elu, &mut rng_for(2, "t", 0));
+        let mut b = LyapunovCritic::new(2, &[8], Activation::Elu, false, &mut rng_for(2, "t", 0));
         b.load(&dir).expect("load");
         let ra = a
             .train_step(&obs, &next, &[0.0, 0.0], 0.1, 1e-2, 1.0)
@@ -177,7 +186,7 @@ mod tests {
 
     #[test]
     fn mismatched_batches_are_rejected() {
-        let mut c = LyapunovCritic::new(2, &[4], Activation::Elu, &mut rng_for(1, "t", 0));
+        let mut c = LyapunovCritic::new(2, &[4], Activation::Elu, false, &mut rng_for(1, "t", 0));
         assert!(
             c.train_step(&[0.0; 4], &[0.0; 2], &[0.0; 2], 0.1, 1e-3, 1.0)
                 .is_err()
