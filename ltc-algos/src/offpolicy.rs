@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use ltc_core::{CoreResult, ReplayBuffer, ReplayParts};
+use ltc_core::{CoreError, CoreResult, ReplayBuffer, ReplayParts, SeedStream};
+use rand_distr::{Distribution, Uniform};
 
 use crate::nn::dense::{NamedTensor, load_tensors, save_tensors};
 
@@ -41,6 +42,24 @@ pub fn squashed_sample(mean: &[f32], log_std: &[f32], eps: &[f32], action: &mut 
 /// Maps `a ∈ [-1, 1]` to `[low, high]` linearly.
 pub fn scale_action(a: f32, low: f32, high: f32) -> f32 {
     low + 0.5 * (a + 1.0) * (high - low)
+}
+
+/// Rows of squashed actions (`n × low.len()`, in `[-1, 1]`) scaled to the env's bounds `[low, high]` per column.
+pub fn scale_rows(squashed: &[f32], low: &[f32], high: &[f32]) -> Vec<f32> {
+    let a = low.len().max(1);
+    squashed
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| scale_action(x, low[i % a], high[i % a]))
+        .collect()
+}
+
+/// `n` warm-up actions drawn uniformly from `[-1, 1]` with `rng` (the off-policy agents' exploration before
+/// learning starts, as SB3 samples its action space).
+pub fn uniform_actions(n: usize, rng: &mut SeedStream) -> CoreResult<Vec<f32>> {
+    let uniform = Uniform::new_inclusive(-1.0f32, 1.0)
+        .map_err(|e| CoreError::Agent(format!("uniform warm-up actions: {e}")))?;
+    Ok((0..n).map(|_| uniform.sample(rng)).collect())
 }
 
 /// Rows of `obs` (`width_o`) and `act` (`width_a`) side by side.

@@ -12,7 +12,7 @@ pub use config::{DdpgConfig, NoiseKind};
 
 use std::path::Path;
 
-use rand_distr::{Distribution, StandardNormal, Uniform};
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use ltc_core::{
@@ -21,7 +21,9 @@ use ltc_core::{
 };
 
 use crate::nn::dense::{Adam, DenseMlp, load_tensors, save_tensors};
-use crate::offpolicy::{concat_rows, load_replay, polyak_update, save_replay, scale_action};
+use crate::offpolicy::{
+    concat_rows, load_replay, polyak_update, save_replay, scale_rows, uniform_actions,
+};
 
 /// SB3's Ornstein-Uhlenbeck constants.
 const OU_THETA: f32 = 0.15;
@@ -204,9 +206,7 @@ impl Agent for DdpgAgent {
         let squashed = match mode {
             ActMode::Deterministic => squash(self.actor.forward(obs)),
             ActMode::Explore if self.replay.len() < self.cfg.learning_starts => {
-                let uniform = Uniform::new_inclusive(-1.0f32, 1.0)
-                    .map_err(|e| CoreError::Agent(format!("uniform warm-up actions: {e}")))?;
-                (0..n).map(|_| uniform.sample(&mut self.act_rng)).collect()
+                uniform_actions(n, &mut self.act_rng)?
             }
             ActMode::Explore => {
                 let mean = squash(self.actor.forward(obs));
@@ -217,14 +217,7 @@ impl Agent for DdpgAgent {
                     .collect()
             }
         };
-        let scaled = squashed
-            .iter()
-            .enumerate()
-            .map(|(i, &x)| {
-                let j = i % self.act_dim;
-                scale_action(x, self.act_low[j], self.act_high[j])
-            })
-            .collect();
+        let scaled = scale_rows(&squashed, &self.act_low, &self.act_high);
         if mode == ActMode::Explore {
             self.pending = Some(squashed);
         }

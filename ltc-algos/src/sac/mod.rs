@@ -14,7 +14,7 @@ pub use config::SacConfig;
 
 use std::path::Path;
 
-use rand_distr::{Distribution, StandardNormal, Uniform};
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use ltc_core::{
@@ -23,7 +23,7 @@ use ltc_core::{
 };
 
 use crate::nn::dense::{Adam, DenseMlp, load_tensors, save_tensors};
-use crate::offpolicy::scale_action;
+use crate::offpolicy::{scale_rows, uniform_actions};
 
 /// Counters and random streams saved beside the weights.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -121,17 +121,6 @@ impl SacAgent {
         self.replay.len()
     }
 
-    fn scaled(&self, squashed: &[f32]) -> Vec<f32> {
-        squashed
-            .iter()
-            .enumerate()
-            .map(|(i, &x)| {
-                let j = i % self.act_dim;
-                scale_action(x, self.act_low[j], self.act_high[j])
-            })
-            .collect()
-    }
-
     fn normal(rng: &mut SeedStream, n: usize) -> Vec<f32> {
         (0..n).map(|_| StandardNormal.sample(rng)).collect()
     }
@@ -159,11 +148,7 @@ impl Agent for SacAgent {
                     .collect()
             }
             ActMode::Explore if self.replay.len() < self.cfg.learning_starts => {
-                let uniform = Uniform::new_inclusive(-1.0f32, 1.0)
-                    .map_err(|e| CoreError::Agent(format!("uniform warm-up actions: {e}")))?;
-                (0..n * a)
-                    .map(|_| uniform.sample(&mut self.act_rng))
-                    .collect()
+                uniform_actions(n * a, &mut self.act_rng)?
             }
             ActMode::Explore => {
                 let out = self.actor.forward(obs).to_vec();
@@ -171,7 +156,7 @@ impl Agent for SacAgent {
                 loss::squashed_actions(&out, &eps, a).0
             }
         };
-        let scaled = self.scaled(&squashed);
+        let scaled = scale_rows(&squashed, &self.act_low, &self.act_high);
         if mode == ActMode::Explore {
             self.pending = Some(squashed);
         }
