@@ -1,5 +1,5 @@
-//! Algorithms for ltc: the `nn` module (the only place that names the NN backend), PPO, the advantage-estimator
-//! entries, the one runner loop and the registry (`build_agent`).
+//! Algorithms for ltc: the `nn` module (the only place that names the NN backend), PPO, LTC, TRPO, SAC, DDPG,
+//! the advantage-estimator entries, the one runner loop and the registry (`build_agent`).
 
 mod checkpoint;
 pub mod ddpg;
@@ -10,6 +10,7 @@ pub mod ppo;
 mod registry;
 pub mod runner;
 pub mod sac;
+pub mod trpo;
 
 pub use checkpoint::{load_json, save_json};
 pub use registry::{

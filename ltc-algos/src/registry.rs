@@ -13,6 +13,7 @@ use crate::ddpg::{DdpgAgent, DdpgConfig};
 use crate::ltc::{LtcAgent, LtcConfig, ltc_estimator_entries};
 use crate::ppo::{PpoAgent, PpoConfig};
 use crate::sac::{SacAgent, SacConfig};
+use crate::trpo::{TrpoAgent, TrpoConfig};
 
 /// `[algo]`: the algorithm's name and its tables. `ppo` uses `[algo.ppo]`; `ltc` uses `[algo.ppo]` (LTC is PPO
 /// with a different advantage) and `[algo.ltc]`.
@@ -29,6 +30,8 @@ pub struct AlgoConfig {
     pub sac: SacConfig,
     /// DDPG's hyperparameters (`[algo.ddpg]`).
     pub ddpg: DdpgConfig,
+    /// TRPO's hyperparameters (`[algo.trpo]`).
+    pub trpo: TrpoConfig,
 }
 
 impl Default for AlgoConfig {
@@ -39,6 +42,7 @@ impl Default for AlgoConfig {
             ltc: LtcConfig::default(),
             sac: SacConfig::default(),
             ddpg: DdpgConfig::default(),
+            trpo: TrpoConfig::default(),
         }
     }
 }
@@ -88,6 +92,10 @@ pub fn algo_entries() -> Vec<AlgoEntry> {
             description: "SAC with twin critics and automatic entropy tuning (Haarnoja et al. 2018)",
         },
         AlgoEntry {
+            name: "trpo",
+            description: "TRPO: natural gradient by conjugate gradient, KL line search (Schulman et al. 2015)",
+        },
+        AlgoEntry {
             name: "ddpg",
             description: "DDPG with target networks and Gaussian exploration (Lillicrap et al. 2015)",
         },
@@ -111,6 +119,9 @@ pub fn estimator_entries() -> Vec<EstimatorEntry> {
 /// The estimator parameters an agent of `cfg` supplies at the start of a run (LTC: k = `k_start`; the control
 /// period is not known before the env is, so a placeholder 1 s stands in for validation).
 fn validation_params(cfg: &AlgoConfig) -> EstimatorParams {
+    if cfg.name == "trpo" {
+        return crate::ppo::estimator_params(&cfg.trpo.as_ppo());
+    }
     let ppo = crate::ppo::estimator_params(&cfg.ppo);
     if cfg.name == "ltc" {
         crate::ltc::ltc_config_params(ppo, &cfg.ltc, cfg.ltc.lyapunov.k_start, 1.0)
@@ -119,11 +130,22 @@ fn validation_params(cfg: &AlgoConfig) -> EstimatorParams {
     }
 }
 
+/// The config key naming the on-policy estimator of `cfg`, and its value.
+fn estimator_key(cfg: &AlgoConfig) -> (&'static str, &str) {
+    if cfg.name == "trpo" {
+        (
+            "algo.trpo.advantage_estimator",
+            &cfg.trpo.advantage_estimator,
+        )
+    } else {
+        ("algo.ppo.advantage_estimator", &cfg.ppo.advantage_estimator)
+    }
+}
+
 /// Checks that the configured estimator exists and can be built from what the configured agent supplies.
 fn check_estimator(cfg: &AlgoConfig) -> Result<(), ConfigError> {
-    let key = "algo.ppo.advantage_estimator";
+    let (key, name) = estimator_key(cfg);
     let entries = estimator_entries();
-    let name = &cfg.ppo.advantage_estimator;
     if !entries.iter().any(|e| e.name == name) {
         return Err(ConfigError::new(
             key,
@@ -175,6 +197,10 @@ impl AlgoConfig {
                 self.ltc.validate("algo.ltc")?;
                 check_estimator(self)
             }
+            "trpo" => {
+                self.trpo.validate("algo.trpo")?;
+                check_estimator(self)
+            }
             "sac" => self.sac.validate("algo.sac"),
             "ddpg" => self.ddpg.validate("algo.ddpg"),
             other => Err(unknown_algo(other)),
@@ -214,12 +240,13 @@ pub fn build_agent(
             .map_err(|e| ConfigError::new("algo.ddpg", e.to_string()))?;
         return Ok(Box::new(agent));
     }
-    let est = build_estimator(
-        &estimator_entries(),
-        &cfg.ppo.advantage_estimator,
-        &validation_params(cfg),
-    )
-    .map_err(|e| ConfigError::new("algo.ppo.advantage_estimator", e.to_string()))?;
+    let (key, name) = estimator_key(cfg);
+    let est = build_estimator(&estimator_entries(), name, &validation_params(cfg))
+        .map_err(|e| ConfigError::new(key, e.to_string()))?;
+    if cfg.name == "trpo" {
+        let agent = TrpoAgent::new(cfg.trpo.clone(), spec, num_envs, est, seed);
+        return Ok(Box::new(agent));
+    }
     let ppo = PpoAgent::new(cfg.ppo.clone(), spec, num_envs, est, seed);
     match cfg.name.as_str() {
         "ppo" => Ok(Box::new(ppo)),

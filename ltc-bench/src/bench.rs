@@ -11,15 +11,16 @@ use serde_json::json;
 use crate::config;
 use crate::run::make_vec_env;
 
-/// Arguments of `ltc-bench bench ppo-pendulum`.
+/// Arguments of `ltc-bench bench ppo-pendulum` (and `sac-`, `ddpg-`, `trpo-pendulum`).
 #[derive(Debug, clap::Args)]
-pub struct PpoBenchArgs {
-    /// The experiment file whose PPO settings are timed.
-    #[arg(long, default_value = "configs/pendulum_ppo.toml")]
-    pub config: PathBuf,
-    /// Environment steps to train for.
-    #[arg(long, default_value_t = 50_000)]
-    pub steps: u64,
+pub struct PendulumBenchArgs {
+    /// The experiment file whose settings are timed (default: `configs/pendulum_<algo>.toml`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Environment steps to train for (default: the peer script's, 50,000 for PPO and TRPO, 10,000 for SAC and
+    /// DDPG).
+    #[arg(long)]
+    pub steps: Option<u64>,
     /// Also run Stable-Baselines3 (`shared/peers/sb3_pendulum.py`) with this Python (the peers' venv).
     #[arg(long)]
     pub peer_python: Option<PathBuf>,
@@ -28,6 +29,47 @@ pub struct PpoBenchArgs {
     pub sets: Vec<String>,
 }
 
+/// The algorithms `ltc-bench bench <algo>-pendulum` times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PendulumAlgo {
+    /// PPO (`sb3_pendulum.py ppo` or `ppo_256`).
+    Ppo,
+    /// SAC.
+    Sac,
+    /// DDPG.
+    Ddpg,
+    /// TRPO (sb3-contrib).
+    Trpo,
+}
+
+impl PendulumAlgo {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Ppo => "ppo",
+            Self::Sac => "sac",
+            Self::Ddpg => "ddpg",
+            Self::Trpo => "trpo",
+        }
+    }
+
+    /// The peer script's default step count.
+    fn default_steps(self) -> u64 {
+        match self {
+            Self::Ppo | Self::Trpo => 50_000,
+            Self::Sac | Self::Ddpg => 10_000,
+        }
+    }
+
+    /// Settings that make our run do the work the peer's defaults do: SB3's DDPG starts learning after 100 steps
+    /// (rl-zoo's Pendulum config, which `pendulum_ddpg.toml` follows, after 10,000), so a timed DDPG run starts
+    /// at 100 too.
+    fn peer_matching_sets(self) -> &'static [&'static str] {
+        match self {
+            Self::Ddpg => &["algo.ddpg.learning_starts=100"],
+            _ => &[],
+        }
+    }
+}
 /// Arguments of `ltc-bench bench nn`.
 #[derive(Debug, clap::Args)]
 pub struct NnBenchArgs {
@@ -80,17 +122,41 @@ fn peer(python: &PathBuf, script: &str, args: &[&str]) -> Result<serde_json::Val
     Ok(serde_json::from_str(line)?)
 }
 
-/// `ltc-bench bench ppo-pendulum`: PPO training throughput on Pendulum-v1.
-pub fn ppo_pendulum(args: &PpoBenchArgs) -> Result<()> {
-    let mut sets = args.sets.clone();
-    sets.push(format!("train.total_env_steps={}", args.steps));
-    let cfg = config::load(&args.config, &sets)?;
+/// `ltc-bench bench <algo>-pendulum`: training throughput on Pendulum-v1 (env steps/s, acting and updates
+/// included), optionally beside Stable-Baselines3 in the same invocation.
+pub fn pendulum(args: &PendulumBenchArgs, algo: PendulumAlgo) -> Result<()> {
+    let name = algo.name();
+    let bench = format!("{name}-pendulum");
+    let config = args
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("configs/pendulum_{name}.toml")));
+    let steps = args.steps.unwrap_or_else(|| algo.default_steps());
+    let mut sets: Vec<String> = algo
+        .peer_matching_sets()
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+    sets.extend(args.sets.iter().cloned());
+    sets.push(format!("train.total_env_steps={steps}"));
+    let cfg = config::load(&config, &sets)?;
+    if cfg.algo.name != name {
+        return Err(config::InputError::new(
+            "algo.name",
+            format!(
+                "{}: `{}`; `bench {bench}` times `{name}`",
+                config.display(),
+                cfg.algo.name
+            ),
+        )
+        .into());
+    }
     let mut env = make_vec_env(&cfg, cfg.train.num_envs)?;
     let mut agent = ltc_algos::build_agent(&cfg.algo, env.spec(), env.num_envs(), 0)?;
     let mut rec = ltc_core::MemoryRecorder::default();
     let mut eval_env = make_vec_env(&cfg, 1)?;
     let settings = ltc_algos::RunSettings {
-        total_env_steps: args.steps,
+        total_env_steps: steps,
         eval_every_steps: 0,
         checkpoint_every_steps: 0,
         log_every_steps: u64::MAX,
@@ -113,24 +179,23 @@ pub fn ppo_pendulum(args: &PpoBenchArgs) -> Result<()> {
         hooks,
     )?;
     let wall = t.elapsed().as_secs_f64();
-    let ours = args.steps as f64 / wall;
+    let ours = steps as f64 / wall;
     emit(
-        &json!({"bench": "ppo-pendulum", "system": "ltc", "config": args.config, "steps": args.steps,
-        "hidden": cfg.algo.ppo.actor_hidden, "num_envs": cfg.train.num_envs, "wall_s": wall, "env_steps_per_s": ours}),
+        &json!({"bench": bench, "system": "ltc", "config": config, "steps": steps,
+        "num_envs": cfg.train.num_envs, "threads": cfg.train.threads, "wall_s": wall, "env_steps_per_s": ours}),
     )?;
     if let Some(py) = &args.peer_python {
-        let variant = if cfg.algo.ppo.actor_hidden == [64, 64] {
-            "ppo"
-        } else {
-            "ppo_256"
+        let variant = match algo {
+            PendulumAlgo::Ppo if cfg.algo.ppo.actor_hidden != [64, 64] => "ppo_256",
+            _ => name,
         };
         let mut p = peer(
             py,
             "sb3_pendulum.py",
-            &[variant, "--steps", &args.steps.to_string()],
+            &[variant, "--steps", &steps.to_string()],
         )?;
         let theirs = p["env_steps_per_s"].as_f64().unwrap_or(f64::NAN);
-        p["bench"] = json!("ppo-pendulum");
+        p["bench"] = json!(bench);
         p["ratio_ltc_over_peer"] = json!(ours / theirs);
         emit(&p)?;
     }

@@ -66,7 +66,13 @@ enum Command {
 #[derive(Debug, Subcommand)]
 enum BenchCommand {
     /// PPO training throughput on Pendulum-v1 (env steps/s), optionally beside Stable-Baselines3.
-    PpoPendulum(bench::PpoBenchArgs),
+    PpoPendulum(bench::PendulumBenchArgs),
+    /// SAC training throughput on Pendulum-v1, optionally beside Stable-Baselines3.
+    SacPendulum(bench::PendulumBenchArgs),
+    /// DDPG training throughput on Pendulum-v1, optionally beside Stable-Baselines3.
+    DdpgPendulum(bench::PendulumBenchArgs),
+    /// TRPO training throughput on Pendulum-v1, optionally beside sb3-contrib.
+    TrpoPendulum(bench::PendulumBenchArgs),
     /// One MLP update (forward + backward + Adam), optionally beside PyTorch.
     Nn(bench::NnBenchArgs),
     /// Catch-task env steps per second with random actions.
@@ -115,7 +121,18 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::List => list(),
         Command::Eval(a) => cmd_eval::run_eval(&a),
-        Command::Bench(BenchCommand::PpoPendulum(a)) => bench::ppo_pendulum(&a),
+        Command::Bench(BenchCommand::PpoPendulum(a)) => {
+            bench::pendulum(&a, bench::PendulumAlgo::Ppo)
+        }
+        Command::Bench(BenchCommand::SacPendulum(a)) => {
+            bench::pendulum(&a, bench::PendulumAlgo::Sac)
+        }
+        Command::Bench(BenchCommand::DdpgPendulum(a)) => {
+            bench::pendulum(&a, bench::PendulumAlgo::Ddpg)
+        }
+        Command::Bench(BenchCommand::TrpoPendulum(a)) => {
+            bench::pendulum(&a, bench::PendulumAlgo::Trpo)
+        }
         Command::Bench(BenchCommand::Nn(a)) => bench::nn(&a),
         Command::Bench(BenchCommand::Env(a)) => cmd_catch::run_bench_env(&a),
         Command::Bench(BenchCommand::Hand(a)) => cmd_hand::run_bench_hand(&a),

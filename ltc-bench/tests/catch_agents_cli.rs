@@ -56,7 +56,7 @@ fn smoke(config: &str, out: &PathBuf, extra: &[&str]) -> PathBuf {
 }
 
 #[test]
-fn ltc_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
+fn ltc_trpo_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
     let base = std::env::temp_dir().join(format!("ltc-catch-agents-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&base);
     let ltc = smoke(
@@ -70,6 +70,29 @@ fn ltc_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
             .lines()
             .next()
             .is_some_and(|h| h.contains("lyapunov_risk")),
+        "{metrics}"
+    );
+    let trpo = [
+        "--set",
+        "train.total_env_steps=576",
+        "--set",
+        "algo.trpo.actor_hidden=[32, 32]",
+        "--set",
+        "algo.trpo.critic_hidden=[32, 32]",
+        "--set",
+        "algo.trpo.batch_size=36",
+    ];
+    let dir = smoke(
+        "configs/catch_underarm_trpo.toml",
+        &base.join("trpo"),
+        &trpo,
+    );
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics");
+    assert!(
+        metrics
+            .lines()
+            .next()
+            .is_some_and(|h| h.contains("line_search_success")),
         "{metrics}"
     );
     for algo in ["sac", "ddpg"] {

@@ -27,7 +27,7 @@ pub use loss::{
     gaussian_log_probs, ppo_loss, value_loss,
 };
 pub use policy::{ActorCritic, HALF_LN_2PI};
-pub(crate) use update::estimator_params;
+pub(crate) use update::{estimator_params, gather_into, normalize};
 
 use std::path::Path;
 
@@ -64,18 +64,18 @@ struct AgentState {
 pub struct PpoAgent {
     cfg: PpoConfig,
     obs_dim: usize,
-    act_dim: usize,
+    pub(crate) act_dim: usize,
     act_low: Vec<f32>,
     act_high: Vec<f32>,
-    model: ActorCritic,
-    adam: Adam,
-    lr: f64,
+    pub(crate) model: ActorCritic,
+    pub(crate) adam: Adam,
+    pub(crate) lr: f64,
     updates: u64,
-    estimator: Box<dyn AdvantageEstimator>,
-    buffer: RolloutBuffer,
+    pub(crate) estimator: Box<dyn AdvantageEstimator>,
+    pub(crate) buffer: RolloutBuffer,
     obs_rms: RunningMeanStd,
     act_rng: SeedStream,
-    shuffle_rng: SeedStream,
+    pub(crate) shuffle_rng: SeedStream,
     pending: Option<Pending>,
     /// Named per-transition signals for the next update's estimator (set by LTC; empty for PPO).
     extras: Vec<(&'static str, Vec<f32>)>,
@@ -122,6 +122,21 @@ impl PpoAgent {
     /// per stored transition); cleared by the update.
     pub(crate) fn set_extras(&mut self, extras: Vec<(&'static str, Vec<f32>)>) {
         self.extras = extras;
+    }
+
+    /// The extra signals set for this update, as estimators read them.
+    pub(crate) fn extras_view(&self) -> Vec<(&'static str, &[f32])> {
+        self.extras
+            .iter()
+            .map(|(name, v)| (*name, v.as_slice()))
+            .collect()
+    }
+
+    /// Ends an update: empties the rollout and the extras, counts the update.
+    pub(crate) fn finish_update(&mut self) {
+        self.buffer.clear();
+        self.extras.clear();
+        self.updates += 1;
     }
 
     /// The configuration.
@@ -247,9 +262,7 @@ impl Agent for PpoAgent {
 
     fn update(&mut self) -> CoreResult<UpdateStats> {
         let stats = update::ppo_update(self)?;
-        self.buffer.clear();
-        self.extras.clear();
-        self.updates += 1;
+        self.finish_update();
         Ok(stats)
     }
 

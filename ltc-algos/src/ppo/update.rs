@@ -11,7 +11,7 @@ use super::{ActorCritic, PpoAgent};
 use crate::nn::dense::clip_grad_norm;
 
 /// Rows `idx` of a row-major matrix with `width` columns, into `out`.
-fn gather_into(out: &mut Vec<f32>, data: &[f32], width: usize, idx: &[usize]) {
+pub(crate) fn gather_into(out: &mut Vec<f32>, data: &[f32], width: usize, idx: &[usize]) {
     out.clear();
     for &i in idx {
         out.extend_from_slice(&data[i * width..(i + 1) * width]);
@@ -91,11 +91,7 @@ fn batch_stat_old_outputs(
 pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
     let cfg = agent.cfg.clone();
     let buf = &agent.buffer;
-    let extras: Vec<(&str, &[f32])> = agent
-        .extras
-        .iter()
-        .map(|(name, v)| (*name, v.as_slice()))
-        .collect();
+    let extras = agent.extras_view();
     let est = agent.estimator.estimate(&buf.view(&extras))?;
     let mut adv = est.advantages;
     if cfg.normalize_advantages {

@@ -237,4 +237,36 @@ impl DenseMlp {
         self.grads = grads;
         self.delta = [cur, next];
     }
+
+    /// The Jacobian-vector product of the last [`Self::forward_train`]: d output / d params · `v` (`v` in the
+    /// layout of [`Self::params`]), the forward-mode (R-operator, Pearlmutter 1994) pass through the kept
+    /// activations. Written into `out` (`batch × output`); the inputs are held fixed. TRPO's Fisher-vector product
+    /// is this followed by [`Self::backward`].
+    pub fn jvp(&mut self, v: &[f32], out: &mut Vec<f32>) {
+        assert_eq!(v.len(), self.params.len(), "tangent length");
+        let batch = self.batch;
+        let n = self.num_layers();
+        let [mut cur, mut next] = std::mem::take(&mut self.delta);
+        for l in 0..n {
+            let (din, dout, off) = (self.sizes[l], self.sizes[l + 1], self.offsets[l]);
+            let (vw, vb) = v[off..off + din * dout + dout].split_at(din * dout);
+            next.resize(batch * dout, 0.0);
+            // R(z) = x · V_W + V_b + R(x) · W, with R(x) = 0 at the input.
+            let x = MatRef::row_major(&self.acts[l], batch, din);
+            matmul(&mut next, x, MatRef::row_major(vw, din, dout), false);
+            if l > 0 {
+                let (w, _) = self.layer(l);
+                let rx = MatRef::row_major(&cur, batch, din);
+                matmul(&mut next, rx, MatRef::row_major(w, din, dout), true);
+            }
+            bias_act(&mut next, vb, None);
+            if l + 1 < n {
+                act_backward(&mut next, &self.acts[l + 1], self.activation);
+            }
+            std::mem::swap(&mut cur, &mut next);
+        }
+        out.clear();
+        out.extend_from_slice(&cur);
+        self.delta = [cur, next];
+    }
 }

@@ -110,6 +110,39 @@ impl Network {
         }
     }
 
+    /// The Jacobian-vector product of the last [`Self::forward_train`] ([`DenseMlp::jvp`]); the normalised network
+    /// has none (its BatchNorm couples the rows of a batch), which is an error.
+    pub fn jvp(&mut self, v: &[f32], out: &mut Vec<f32>) -> CoreResult<()> {
+        match self {
+            Network::Mlp(n) => {
+                n.jvp(v, out);
+                Ok(())
+            }
+            Network::Ltc(_) => Err(ltc_core::CoreError::Agent(
+                "the Jacobian-vector product is implemented for plain MLPs only, not the normalised network".into(),
+            )),
+        }
+    }
+
+    /// Replaces all trained parameters (same length as [`Self::params`]).
+    pub fn set_params(&mut self, params: &[f32]) -> CoreResult<()> {
+        match self {
+            Network::Mlp(n) => n.set_params(params),
+            Network::Ltc(n) => {
+                let (p, _) = n.params_and_grads();
+                if p.len() != params.len() {
+                    return Err(ltc_core::CoreError::Shape(format!(
+                        "{} parameters given, the network has {}",
+                        params.len(),
+                        p.len()
+                    )));
+                }
+                p.copy_from_slice(params);
+                Ok(())
+            }
+        }
+    }
+
     /// All trained parameters.
     pub fn params(&self) -> &[f32] {
         match self {

@@ -1,5 +1,6 @@
-//! SAC and DDPG on Pendulum: same seed → identical runs, save/load continues bit-identically (with the replay
-//! buffer), warm-up then updates with fixed statistics keys, actions within bounds, oversized replay rejected.
+//! TRPO, SAC and DDPG on Pendulum: same seed → identical runs, save/load continues bit-identically (SAC and DDPG
+//! with the replay buffer), warm-up then updates with fixed statistics keys, actions within bounds, oversized
+//! replay rejected, TRPO's accepted steps within the KL bound.
 
 use ltc_algos::{AlgoConfig, RunHooks, RunSettings, build_agent, train};
 use ltc_core::{ActMode, Agent, MemoryRecorder, Transition, Value, VecEnv};
@@ -34,6 +35,19 @@ fn sac(hidden: usize) -> AlgoConfig {
     a.sac.buffer_size = 10_000;
     a.sac.batch_size = 64;
     a.sac.hidden = vec![hidden, hidden];
+    a
+}
+
+fn trpo(hidden: usize) -> AlgoConfig {
+    let mut a = AlgoConfig {
+        name: "trpo".into(),
+        ..AlgoConfig::default()
+    };
+    a.trpo.num_steps = 25;
+    a.trpo.batch_size = 16;
+    a.trpo.n_critic_updates = 2;
+    a.trpo.actor_hidden = vec![hidden, hidden];
+    a.trpo.critic_hidden = vec![hidden, hidden];
     a
 }
 
@@ -77,7 +91,7 @@ fn rows(cfg: &AlgoConfig, seed: u64, total: u64) -> Vec<Vec<(String, Value)>> {
 
 #[test]
 fn same_seed_gives_identical_runs_and_another_seed_differs() {
-    for cfg in [sac(16), ddpg(16)] {
+    for cfg in [sac(16), ddpg(16), trpo(16)] {
         let a = rows(&cfg, 1, 400);
         assert!(a.len() >= 3, "{}", a.len());
         assert_eq!(a, rows(&cfg, 1, 400), "{}", cfg.name);
@@ -112,12 +126,14 @@ fn drive(agent: &mut dyn Agent, env: &mut VecEnv, steps: usize) -> Vec<Vec<(&'st
 
 #[test]
 fn save_and_load_continue_bit_identically() {
-    for cfg in [sac(16), ddpg(16)] {
-        continue_after_load(&cfg);
+    for (cfg, updates) in [(sac(16), 50), (ddpg(16), 50), (trpo(16), 2)] {
+        continue_after_load(&cfg, updates);
     }
 }
 
-fn continue_after_load(cfg: &AlgoConfig) {
+/// Drives an agent 250 steps, saves it, loads it into an agent of another seed, and checks that both continue
+/// with the same `updates` updates and the same actions.
+fn continue_after_load(cfg: &AlgoConfig, updates: usize) {
     let cfg = cfg.clone();
     let dir = std::env::temp_dir().join(format!("ltc-{}-save-{}", cfg.name, std::process::id()));
     let mut env = vec_env(1);
@@ -132,8 +148,8 @@ fn continue_after_load(cfg: &AlgoConfig) {
     eb.reset(9).expect("reset");
     let sa = drive(a.as_mut(), &mut ea, 50);
     let sb = drive(b.as_mut(), &mut eb, 50);
-    assert_eq!(sa.len(), 50);
-    assert_eq!(sa, sb);
+    assert_eq!(sa.len(), updates, "{}", cfg.name);
+    assert_eq!(sa, sb, "{}", cfg.name);
     let obs = ea.obs().to_vec();
     assert_eq!(
         a.act(&obs, ActMode::Deterministic).expect("a"),
@@ -199,4 +215,35 @@ fn ddpg_warms_up_then_updates_every_step_within_bounds() {
         let a = agent.act(&obs, mode).expect("act");
         assert!(a.iter().all(|x| (-2.0..=2.0).contains(x)), "{a:?}");
     }
+}
+
+#[test]
+fn trpo_steps_stay_in_the_trust_region_and_the_value_fit_improves() {
+    let mut cfg = trpo(64);
+    cfg.trpo.num_steps = 512;
+    cfg.trpo.batch_size = 128;
+    cfg.trpo.n_critic_updates = 10;
+    cfg.trpo.gamma = 0.9;
+    let mut env = vec_env(2);
+    let mut agent = build_agent(&cfg, env.spec(), 2, 0).expect("agent");
+    env.reset(1).expect("reset");
+    let stats = drive(agent.as_mut(), &mut env, 512 * 24);
+    assert_eq!(stats.len(), 24);
+    let get = |s: &[(&str, f64)], k: &str| s.iter().find(|(n, _)| *n == k).expect(k).1;
+    let mut accepted = 0;
+    for s in &stats {
+        let (kl, ok) = (get(s, "kl_divergence"), get(s, "line_search_success"));
+        assert!(ok == 0.0 || ok == 1.0, "{ok}");
+        if ok == 1.0 {
+            accepted += 1;
+            assert!(kl > 0.0 && kl < cfg.trpo.target_kl as f64, "{kl}");
+        } else {
+            assert_eq!(kl, 0.0);
+        }
+    }
+    assert!(accepted >= 20, "{accepted} of 24 steps accepted");
+    // 24 updates (12k steps per env pair) move the value loss down from its start.
+    let first = get(&stats[0], "value_loss");
+    let last = get(&stats[23], "value_loss");
+    assert!(last < first, "value loss {first} → {last}");
 }
