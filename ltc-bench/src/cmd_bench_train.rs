@@ -1,6 +1,8 @@
-//! `ltc-bench bench train`: end-to-end PPO training throughput on one task (the runner's own rollout and update
-//! functions, no evaluation or recording) and the share of time in env stepping, acting and updating.
+//! `ltc-bench bench train`: end-to-end training throughput on one task (the runner's own rollout and update
+//! functions, no evaluation or recording) and the share of time in env stepping, acting and updating, with the
+//! update's matrix products on one thread and on all of them.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
@@ -11,21 +13,24 @@ use serde_json::json;
 use crate::config::{ExperimentConfig, InputError};
 use crate::run::make_vec_env;
 
-/// `ltc-bench bench train --task T`.
+/// `ltc-bench bench train --task T` or `--config FILE`.
 #[derive(Debug, Args)]
 pub struct BenchTrainArgs {
-    /// The task (env id); `ltc-bench list` shows the allowed values.
-    #[arg(long)]
-    pub task: String,
-    /// Train for about this many seconds (whole updates; at least one).
+    /// The task (env id) for the built-in PPO setup; `ltc-bench list` shows the allowed values.
+    #[arg(long, required_unless_present = "config")]
+    pub task: Option<String>,
+    /// An experiment file instead (its env, `train.num_envs`, `train.threads` and algorithm, e.g. configs/ltc.toml).
+    #[arg(long, conflicts_with_all = ["task", "envs", "hidden", "num_steps", "epochs", "minibatches"])]
+    pub config: Option<PathBuf>,
+    /// Train for about this many seconds per case (whole updates; at least one).
     #[arg(long, default_value_t = 60.0)]
     pub seconds: f64,
     /// Parallel training envs.
     #[arg(long, default_value_t = 288)]
     pub envs: usize,
-    /// Worker threads (env stepping and the update).
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
+    /// Worker threads (env stepping and the update's matrix products); with --config, `train.threads` by default.
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Hidden sizes of actor and critic, comma separated.
     #[arg(long, default_value = "256,256,128")]
     pub hidden: String,
@@ -44,6 +49,18 @@ pub struct BenchTrainArgs {
 }
 
 fn config(args: &BenchTrainArgs) -> Result<ExperimentConfig> {
+    if args.seconds.is_nan() || args.seconds <= 0.0 || args.threads == Some(0) {
+        return Err(
+            InputError::new("bench train", "--threads and --seconds must be positive").into(),
+        );
+    }
+    if let Some(path) = &args.config {
+        let mut cfg = crate::config::load(path, &[])?;
+        if let Some(t) = args.threads {
+            cfg.train.threads = t;
+        }
+        return Ok(cfg);
+    }
     let hidden: Vec<usize> = args
         .hidden
         .split(',')
@@ -55,17 +72,13 @@ fn config(args: &BenchTrainArgs) -> Result<ExperimentConfig> {
                 format!("`{}`: {e}; allowed: comma-separated sizes", args.hidden),
             )
         })?;
-    if args.envs == 0 || args.threads == 0 || args.seconds.is_nan() || args.seconds <= 0.0 {
-        return Err(InputError::new(
-            "bench train",
-            "--envs, --threads and --seconds must be positive",
-        )
-        .into());
+    if args.envs == 0 {
+        return Err(InputError::new("bench train", "--envs must be positive").into());
     }
     let mut cfg = ExperimentConfig::default();
-    cfg.env.id = args.task.clone();
+    cfg.env.id = args.task.clone().unwrap_or_default();
     cfg.train.num_envs = args.envs;
-    cfg.train.threads = args.threads;
+    cfg.train.threads = args.threads.unwrap_or(2);
     let ppo = &mut cfg.algo.ppo;
     ppo.actor_hidden = hidden.clone();
     ppo.critic_hidden = hidden;
@@ -81,14 +94,15 @@ fn config(args: &BenchTrainArgs) -> Result<ExperimentConfig> {
     Ok(cfg)
 }
 
-/// `ltc-bench bench train`.
-pub fn run_bench_train(args: &BenchTrainArgs) -> Result<()> {
-    let cfg = config(args)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
-        .build()?;
-    let mut env = make_vec_env(&cfg, args.envs)?;
-    let mut agent = build_agent(&cfg.algo, env.spec(), args.envs, args.seed)?;
+/// One timed case: fresh envs and agent from the seed, whole rollout + update cycles for `seconds`.
+fn time_case(
+    cfg: &ExperimentConfig,
+    args: &BenchTrainArgs,
+    pool: &rayon::ThreadPool,
+) -> Result<(RunState, PhaseTimes, f64)> {
+    let n = cfg.train.num_envs;
+    let mut env = make_vec_env(cfg, n)?;
+    let mut agent = build_agent(&cfg.algo, env.spec(), n, args.seed)?;
     let mut state = RunState::default();
     let mut times = PhaseTimes::default();
     let t0 = Instant::now();
@@ -100,16 +114,45 @@ pub fn run_bench_train(args: &BenchTrainArgs) -> Result<()> {
         }
         Ok(())
     })?;
-    let wall = t0.elapsed().as_secs_f64();
-    let line = json!({
-        "bench": "train", "task": args.task, "algo": "ppo", "envs": args.envs, "threads": args.threads,
-        "hidden": cfg.algo.ppo.actor_hidden, "num_steps": args.num_steps, "epochs": args.epochs,
-        "minibatches": args.minibatches, "seconds": wall, "env_steps": state.env_steps, "updates": state.updates,
-        "env_steps_per_s": state.env_steps as f64 / wall,
-        "share_env": times.env_s / wall, "share_act": times.act_s / wall, "share_update": times.update_s / wall,
-        "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
-    });
-    use std::io::Write;
-    writeln!(std::io::stdout().lock(), "{line}")?;
+    Ok((state, times, t0.elapsed().as_secs_f64()))
+}
+
+/// `ltc-bench bench train`: one JSON line with the update's matrix products on one thread (the baseline), then,
+/// if `threads` > 1, one with them on `threads` threads and the ratio of the two end-to-end rates.
+pub fn run_bench_train(args: &BenchTrainArgs) -> Result<()> {
+    let cfg = config(args)?;
+    let threads = cfg.train.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut cases = vec![1];
+    if threads > 1 {
+        cases.push(threads);
+    }
+    let mut baseline = None;
+    for matmul_threads in cases {
+        ltc_algos::nn::dense::set_matmul_threads(matmul_threads);
+        let (state, times, wall) = time_case(&cfg, args, &pool)?;
+        let rate = state.env_steps as f64 / wall;
+        let base = *baseline.get_or_insert(rate);
+        let setup = match &args.config {
+            Some(path) => json!({ "config": path }),
+            None => json!({ "hidden": cfg.algo.ppo.actor_hidden, "num_steps": args.num_steps,
+                "epochs": args.epochs, "minibatches": args.minibatches }),
+        };
+        let mut line = json!({
+            "bench": "train", "task": cfg.env.id, "algo": cfg.algo.name, "envs": cfg.train.num_envs,
+            "threads": threads, "matmul_threads": matmul_threads, "seconds": wall, "env_steps": state.env_steps,
+            "updates": state.updates, "env_steps_per_s": rate, "ratio_vs_one_thread_products": rate / base,
+            "share_env": times.env_s / wall, "share_act": times.act_s / wall, "share_update": times.update_s / wall,
+            "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
+        });
+        if let (Some(line), Some(setup)) = (line.as_object_mut(), setup.as_object()) {
+            line.extend(setup.clone());
+        }
+        use std::io::Write;
+        writeln!(std::io::stdout().lock(), "{line}")?;
+    }
+    ltc_algos::nn::dense::set_matmul_threads(1);
     Ok(())
 }

@@ -209,6 +209,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.train.threads)
         .build_global();
+    ltc_algos::nn::dense::set_matmul_threads(cfg.train.threads);
     let envs = args
         .envs
         .unwrap_or(cfg.eval.num_envs)

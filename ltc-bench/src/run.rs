@@ -166,6 +166,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.train.threads)
         .build_global();
+    ltc_algos::nn::dense::set_matmul_threads(cfg.train.threads);
     let seeds = args
         .seed
         .map_or_else(|| cfg.experiment.seeds.clone(), |s| vec![s]);

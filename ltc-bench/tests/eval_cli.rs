@@ -232,3 +232,47 @@ fn bench_train_reports_throughput_and_time_shares() {
     let o = run(&["bench", "train", "--task", "nosuch", "--seconds", "0.05"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
+
+#[test]
+fn bench_train_from_a_config_times_one_and_two_thread_products() {
+    let o = run(&[
+        "bench",
+        "train",
+        "--config",
+        "configs/pendulum_trpo.toml",
+        "--threads",
+        "2",
+        "--seconds",
+        "0.05",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    for (line, threads) in lines.iter().zip([1, 2]) {
+        assert_eq!(line["algo"], "trpo");
+        assert_eq!(line["matmul_threads"], threads);
+        assert_eq!(line["envs"], 2, "train.num_envs from the config");
+        assert!(
+            line["ratio_vs_one_thread_products"]
+                .as_f64()
+                .is_some_and(|r| r > 0.0)
+        );
+    }
+    let o = run(&[
+        "bench",
+        "train",
+        "--config",
+        "configs/pendulum_trpo.toml",
+        "--task",
+        "underarm",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--config and --task conflict: {}",
+        text(&o)
+    );
+}

@@ -116,7 +116,8 @@ pub struct TrainConfig {
     pub total_env_steps: u64,
     /// Number of parallel training environments.
     pub num_envs: usize,
-    /// Worker threads for stepping environments (rayon); 1 steps them on the main thread.
+    /// Worker threads (rayon) for stepping environments and for the update's large matrix products; 1 runs
+    /// everything on the main thread.
     pub threads: usize,
     /// Evaluate the deterministic policy every this many environment steps (0: only at the end).
     pub eval_every_steps: u64,

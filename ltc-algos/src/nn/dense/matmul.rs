@@ -1,9 +1,27 @@
-//! Matrix products on strided `f32` views: large shapes through the `gemm` crate (single-threaded, runtime-dispatched
-//! AVX-512/AVX2 kernels), small ones through plain loops compiled for the best instruction set found at run time.
+//! Matrix products on strided `f32` views: large shapes through the `gemm` crate (runtime-dispatched AVX-512/AVX2
+//! kernels, on [`matmul_threads`] threads of the current rayon pool), small ones through plain loops compiled for
+//! the best instruction set found at run time.
 //!
-//! Both paths are deterministic: the same inputs on the same CPU give the same bits, whatever the thread count.
+//! Both paths are deterministic: the same inputs on the same CPU give the same bits, whatever the thread count
+//! (`gemm` splits the output among threads, never the sum over the inner dimension; tested).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gemm::Parallelism;
+
+static MATMUL_THREADS: AtomicUsize = AtomicUsize::new(1);
+
+/// Lets `gemm` use up to `threads` threads of the current rayon pool for one large product (1, the default: one
+/// thread). `gemm` keeps products below its own work threshold on one thread. The runner sets it from
+/// `train.threads`, so the update uses the cores that step the envs.
+pub fn set_matmul_threads(threads: usize) {
+    MATMUL_THREADS.store(threads.max(1), Ordering::Relaxed);
+}
+
+/// The thread count set by [`set_matmul_threads`].
+pub fn matmul_threads() -> usize {
+    MATMUL_THREADS.load(Ordering::Relaxed)
+}
 
 /// A read-only strided matrix: element (i, j) is `data[i * rs + j * cs]`.
 #[derive(Debug, Clone, Copy)]
@@ -99,11 +117,21 @@ pub fn matmul_with(
     if use_loops {
         small(dst, a, b, accumulate);
     } else {
-        large(dst, a, b, accumulate);
+        let parallelism = match matmul_threads() {
+            1 => Parallelism::None,
+            n => Parallelism::Rayon(n),
+        };
+        large(dst, a, b, accumulate, parallelism);
     }
 }
 
-fn large(dst: &mut [f32], a: MatRef<'_>, b: MatRef<'_>, accumulate: bool) {
+fn large(
+    dst: &mut [f32],
+    a: MatRef<'_>,
+    b: MatRef<'_>,
+    accumulate: bool,
+    parallelism: Parallelism,
+) {
     let (m, k, n) = (a.rows, a.cols, b.cols);
     if k == 0 {
         if !accumulate {
@@ -136,7 +164,7 @@ fn large(dst: &mut [f32], a: MatRef<'_>, b: MatRef<'_>, accumulate: bool) {
             false,
             false,
             false,
-            Parallelism::None,
+            parallelism,
         );
     }
 }
@@ -208,6 +236,49 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn threaded_gemm_gives_the_single_threaded_bits() {
+        // The update's shapes: a minibatch of 576 through 424 → 256 (forward, input gradient, weight gradient).
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        for (m, k, n) in [
+            (576, 424, 256),
+            (576, 256, 424),
+            (424, 576, 256),
+            (2304, 256, 128),
+        ] {
+            let xa: Vec<f32> = (0..m * k)
+                .map(|i| ((i * 7919 % 1013) as f32).sin())
+                .collect();
+            let xb: Vec<f32> = (0..k * n)
+                .map(|i| ((i * 104_729 % 997) as f32).cos())
+                .collect();
+            for (ta, tb) in [(false, false), (true, false), (false, true)] {
+                let a = if ta {
+                    MatRef::row_major(&xa, k, m).t()
+                } else {
+                    MatRef::row_major(&xa, m, k)
+                };
+                let b = if tb {
+                    MatRef::row_major(&xb, n, k).t()
+                } else {
+                    MatRef::row_major(&xb, k, n)
+                };
+                let mut one = vec![0.5; m * n];
+                large(&mut one, a, b, true, Parallelism::None);
+                let mut two = vec![0.5; m * n];
+                pool.install(|| large(&mut two, a, b, true, Parallelism::Rayon(2)));
+                let same = one
+                    .iter()
+                    .zip(&two)
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{m}x{k}x{n} {ta}{tb}: threads changed the bits");
+            }
+        }
     }
 
     #[test]

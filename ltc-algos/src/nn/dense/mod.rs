@@ -3,7 +3,8 @@
 //! either behind [`Network`]; products through `gemm` (or small loops for tiny shapes), a manual backward pass,
 //! Adam over flat slices with global norm clipping, and safetensors I/O.
 //!
-//! Determinism: no thread pool is used; the same inputs on the same CPU give the same bits.
+//! Determinism: the same inputs on the same CPU give the same bits, on one thread or several
+//! ([`set_matmul_threads`]).
 
 mod act;
 mod adam;
@@ -18,7 +19,9 @@ mod tests;
 pub use act::{exp, tanh};
 pub use adam::{Adam, AdamHyper, clip_grad_norm};
 pub use io::{NamedTensor, TensorFile, load_tensors, save_tensors};
-pub use matmul::{Kernel, MatRef, SMALL_PRODUCT, matmul, matmul_with};
+pub use matmul::{
+    Kernel, MatRef, SMALL_PRODUCT, matmul, matmul_threads, matmul_with, set_matmul_threads,
+};
 pub use mlp::DenseMlp;
 pub use net::{
     BN_EPS, BN_MOMENTUM, DenseNet, L2_EPS, LTC_HIDDEN_GAIN, Layer, ltc_layers, mlp_layers,
