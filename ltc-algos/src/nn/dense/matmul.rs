@@ -244,7 +244,7 @@ mod tests {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
-            .unwrap();
+            .expect("a 2-thread pool");
         for (m, k, n) in [
             (576, 424, 256),
             (576, 256, 424),
