@@ -238,6 +238,15 @@ mod tests {
         out
     }
 
+    /// A `rows × cols` view of `data`, stored row-major as given or as its transpose.
+    fn view(data: &[f32], rows: usize, cols: usize, transposed: bool) -> MatRef<'_> {
+        if transposed {
+            MatRef::row_major(data, cols, rows).t()
+        } else {
+            MatRef::row_major(data, rows, cols)
+        }
+    }
+
     #[test]
     fn threaded_gemm_gives_the_single_threaded_bits() {
         // The update's shapes: a minibatch of 576 through 424 → 256 (forward, input gradient, weight gradient).
@@ -258,16 +267,7 @@ mod tests {
                 .map(|i| ((i * 104_729 % 997) as f32).cos())
                 .collect();
             for (ta, tb) in [(false, false), (true, false), (false, true)] {
-                let a = if ta {
-                    MatRef::row_major(&xa, k, m).t()
-                } else {
-                    MatRef::row_major(&xa, m, k)
-                };
-                let b = if tb {
-                    MatRef::row_major(&xb, n, k).t()
-                } else {
-                    MatRef::row_major(&xb, k, n)
-                };
+                let (a, b) = (view(&xa, m, k, ta), view(&xb, k, n, tb));
                 let mut one = vec![0.5; m * n];
                 large(&mut one, a, b, true, Parallelism::None);
                 let mut two = vec![0.5; m * n];
@@ -291,16 +291,7 @@ mod tests {
                 .map(|i| ((i * 5 % 11) as f32 - 5.0) * 0.1)
                 .collect();
             for (ta, tb) in [(false, false), (true, false), (false, true), (true, true)] {
-                let a = if ta {
-                    MatRef::row_major(&xa, k, m).t()
-                } else {
-                    MatRef::row_major(&xa, m, k)
-                };
-                let b = if tb {
-                    MatRef::row_major(&xb, n, k).t()
-                } else {
-                    MatRef::row_major(&xb, k, n)
-                };
+                let (a, b) = (view(&xa, m, k, ta), view(&xb, k, n, tb));
                 let want = naive(a, b);
                 for kernel in [Kernel::Auto, Kernel::Gemm, Kernel::Loops] {
                     let mut got = vec![1.0; m * n];
