@@ -62,6 +62,7 @@ fn rows(cfg: &AlgoConfig, seed: u64, total: u64) -> Vec<Vec<(String, Value)>> {
         log_every_steps: 100,
         eval_episodes: 2,
         eval_deterministic: true,
+        reset_at_checkpoints: false,
     };
     let hooks = RunHooks {
         recorder: &mut rec,

@@ -44,6 +44,7 @@ fn settings(total: u64) -> RunSettings {
         log_every_steps: 1,
         eval_episodes: 2,
         eval_deterministic: true,
+        reset_at_checkpoints: false,
     }
 }
 

@@ -162,6 +162,7 @@ pub fn pendulum(args: &PendulumBenchArgs, algo: PendulumAlgo) -> Result<()> {
         log_every_steps: u64::MAX,
         eval_episodes: 1,
         eval_deterministic: true,
+        reset_at_checkpoints: false,
     };
     let t = Instant::now();
     let hooks = ltc_algos::RunHooks {

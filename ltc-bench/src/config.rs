@@ -212,6 +212,62 @@ pub fn to_toml(cfg: &ExperimentConfig) -> String {
         .unwrap_or_else(|e| format!("# could not serialise the config: {e}\n"))
 }
 
+/// Keys whose change does not change a run's numbers, so resuming under a different value is allowed:
+/// the thread count (the update's products and the env vector give the same bits on any count,
+/// `docs/throughput.md`), `train.resume` itself, the seed list (a run is one seed) and the description.
+pub const RESUME_NEUTRAL_KEYS: [&str; 4] = [
+    "train.threads",
+    "train.resume",
+    "experiment.seeds",
+    "experiment.description",
+];
+
+fn flatten(prefix: &str, v: &toml::Value, out: &mut std::collections::BTreeMap<String, String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_owned(), other.to_string());
+        }
+    }
+}
+
+/// The dotted keys of a config with their values as TOML text (every key, defaults included).
+pub fn flat_keys(cfg: &ExperimentConfig) -> std::collections::BTreeMap<String, String> {
+    let mut out = std::collections::BTreeMap::new();
+    if let Ok(v) = toml::Value::try_from(cfg) {
+        flatten("", &v, &mut out);
+    }
+    out
+}
+
+/// Every key whose value differs between `old` and `new`, as `key: old → new` in key order (`(absent)` for a
+/// key only one side has), leaving out [`RESUME_NEUTRAL_KEYS`] and the keys in `allowed`.
+pub fn changed_keys(
+    old: &ExperimentConfig,
+    new: &ExperimentConfig,
+    allowed: &[&str],
+) -> Vec<String> {
+    let (a, b) = (flat_keys(old), flat_keys(new));
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    let absent = "(absent)".to_string();
+    keys.into_iter()
+        .filter(|k| !RESUME_NEUTRAL_KEYS.contains(&k.as_str()) && !allowed.contains(&k.as_str()))
+        .filter_map(|k| {
+            let (x, y) = (a.get(k).unwrap_or(&absent), b.get(k).unwrap_or(&absent));
+            (x != y).then(|| format!("{k}: {x} → {y}"))
+        })
+        .collect()
+}
+
 /// The folder of one run: `<out>/<experiment>/seed_<seed>`.
 pub fn run_dir(out: &Path, cfg: &ExperimentConfig, seed: u64) -> PathBuf {
     out.join(&cfg.experiment.name).join(format!("seed_{seed}"))
@@ -330,6 +386,27 @@ mod tests {
         assert!(e.contains("a_file.txt"), "{e}");
         check_out_dir(f.parent().expect("dir")).expect("an existing folder");
         check_out_dir(&f.with_extension("new")).expect("a folder to create");
+    }
+
+    #[test]
+    fn changed_keys_lists_differences_except_neutral_and_allowed_ones() {
+        let a = ExperimentConfig::default();
+        let mut b = a.clone();
+        assert!(changed_keys(&a, &b, &[]).is_empty());
+        b.train.threads = a.train.threads + 3;
+        b.experiment.seeds = vec![7, 8];
+        assert!(changed_keys(&a, &b, &[]).is_empty(), "neutral keys");
+        b.algo.ppo.clip_eps = 0.125;
+        b.train.total_env_steps = a.train.total_env_steps + 1;
+        let c = changed_keys(&a, &b, &[]);
+        assert_eq!(c.len(), 2, "{c:?}");
+        assert!(
+            c[0].starts_with("algo.ppo.clip_eps: ") && c[0].ends_with("→ 0.125"),
+            "{c:?}"
+        );
+        assert!(c[1].starts_with("train.total_env_steps: "), "{c:?}");
+        let c = changed_keys(&a, &b, &["train.total_env_steps"]);
+        assert_eq!(c.len(), 1, "{c:?}");
     }
 
     #[test]

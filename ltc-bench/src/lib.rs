@@ -13,11 +13,17 @@ mod cmd_eval;
 mod cmd_hand;
 mod cmd_objects;
 mod cmd_render;
+mod cmd_report;
+mod cmd_slurm;
 mod config;
+mod grid;
+mod grid_run;
 mod manifest;
 mod peer_mujoco;
 mod plot;
+mod plot_grid;
 mod run;
+mod summary;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,9 +42,13 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Train and evaluate every seed of an experiment file.
+    /// Train and evaluate every seed of an experiment file, or the cells of a grid file.
     Run(run::RunArgs),
-    /// Check an experiment file: prints `ok`, or the error and exits with 2.
+    /// Rescan a results folder and write `report.md`: success beside the paper's numbers, and which orderings hold.
+    Report(cmd_report::ReportArgs),
+    /// Write a Slurm array script for a grid file (one array task per cell).
+    Slurm(cmd_slurm::SlurmArgs),
+    /// Check an experiment or grid file (every cell): prints `ok`, or the error and exits with 2.
     Validate {
         /// The experiment file.
         config: PathBuf,
@@ -104,6 +114,7 @@ fn list() -> anyhow::Result<()> {
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let out = match &cli.command {
         Command::Run(a) => Some(&a.out),
+        Command::Slurm(a) => Some(&a.out),
         Command::Render(a) => Some(&a.out),
         Command::Objects(a) => a.out.as_ref(),
         _ => None,
@@ -114,12 +125,18 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run(args) => run::run(&args),
         Command::Validate { config, sets } => {
-            config::load(&config, &sets)?;
+            if grid::is_grid(&config) {
+                grid::cells(&config, std::path::Path::new("."), None, None, &sets)?;
+            } else {
+                config::load(&config, &sets)?;
+            }
             use std::io::Write;
             writeln!(std::io::stdout().lock(), "ok")?;
             Ok(())
         }
         Command::List => list(),
+        Command::Report(a) => cmd_report::run_report(&a),
+        Command::Slurm(a) => cmd_slurm::run_slurm(&a),
         Command::Eval(a) => cmd_eval::run_eval(&a),
         Command::Bench(BenchCommand::PpoPendulum(a)) => {
             bench::pendulum(&a, bench::PendulumAlgo::Ppo)

@@ -65,7 +65,8 @@ pub fn read_series(csv_path: &Path, label: &str) -> Result<Series> {
     Ok(out)
 }
 
-const COLORS: [RGBColor; 6] = [
+/// The series colours, in order.
+pub const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

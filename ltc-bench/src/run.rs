@@ -19,8 +19,8 @@ use crate::{manifest, plot};
 pub struct RunArgs {
     /// The experiment file (TOML).
     pub config: PathBuf,
-    /// Results folder.
-    #[arg(long, default_value = "results")]
+    /// Results folder (`runs/` is git-ignored; committed results are made with `--out results`).
+    #[arg(long, default_value = "runs")]
     pub out: PathBuf,
     /// Run only this seed (instead of `experiment.seeds`).
     #[arg(long)]
@@ -28,6 +28,79 @@ pub struct RunArgs {
     /// Override a key before validation, e.g. `--set algo.ppo.clip_eps=0.1` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Continue from each run's checkpoint (the same as `--set train.resume=true`, the default).
+    #[arg(long)]
+    pub resume: bool,
+    /// Allow resuming a run whose checkpoint was written under a different `train.total_env_steps` (any other
+    /// changed key is still refused).
+    #[arg(long)]
+    pub allow_budget_change: bool,
+    /// Grid files: run only cell K (`--list-cells` shows them; a Slurm array task's `$SLURM_ARRAY_TASK_ID`).
+    #[arg(long, value_name = "K")]
+    pub cell: Option<usize>,
+    /// Grid files: run the cells in N processes at once (each uses its config's `train.threads`).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub jobs: usize,
+    /// Grid files: the budget scale, a key of `[grid.scales]` (default `grid.scale`; `""`: the variants' own).
+    #[arg(long)]
+    pub scale: Option<String>,
+    /// Grid files: print the cells (index, task, variant, seed, folder) and exit.
+    #[arg(long)]
+    pub list_cells: bool,
+}
+
+impl RunArgs {
+    /// The `--set` list with `--resume` folded in.
+    pub fn all_sets(&self) -> Vec<String> {
+        let mut s = self.sets.clone();
+        if self.resume {
+            s.push("train.resume=true".into());
+        }
+        s
+    }
+}
+
+/// What `run_one` needs besides the config.
+pub struct RunOptions<'a> {
+    /// The command line, for the manifest.
+    pub command: &'a str,
+    /// `--allow-budget-change`.
+    pub allow_budget_change: bool,
+}
+
+/// Refuses to resume `dir`'s checkpoint under a config that differs from the one it was written with
+/// (`config.resolved.toml`), listing the keys; `train.total_env_steps` may differ with `allow_budget`.
+fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
+    let p = dir.join("config.resolved.toml");
+    let Ok(text) = std::fs::read_to_string(&p) else {
+        return Ok(());
+    };
+    let old: ExperimentConfig = toml::from_str(&text).map_err(|e| {
+        InputError::new(
+            p.display().to_string(),
+            format!("cannot compare it with the config to resume under: {e}"),
+        )
+    })?;
+    let allowed: &[&str] = if allow_budget {
+        &["train.total_env_steps"]
+    } else {
+        &[]
+    };
+    let changed = config::changed_keys(&old, cfg, allowed);
+    if changed.is_empty() {
+        return Ok(());
+    }
+    Err(InputError::new(
+        p.display().to_string(),
+        format!(
+            "the checkpoint in {} was written under a different config; changed keys: {}. Resume with the \
+             config that made it, start afresh with --set train.resume=false (its metrics.csv is rewritten), \
+             or pass --allow-budget-change if only train.total_env_steps differs",
+            dir.display(),
+            changed.join("; ")
+        ),
+    )
+    .into())
 }
 
 /// The folder of a run that holds its final policy.
@@ -63,7 +136,7 @@ pub fn run_one(
     cfg: &ExperimentConfig,
     seed: u64,
     out: &Path,
-    command: &str,
+    opts: &RunOptions<'_>,
 ) -> Result<manifest::Manifest> {
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -74,6 +147,9 @@ pub fn run_one(
     let ckpt = dir.join("checkpoint");
     let metrics = dir.join("metrics.csv");
     let resumed = if cfg.train.resume {
+        if ckpt.is_dir() {
+            check_same_config(&dir, cfg, opts.allow_budget_change)?;
+        }
         resume_from(agent.as_mut(), &ckpt)?
     } else {
         None
@@ -98,7 +174,12 @@ pub fn run_one(
         }
         None => (RunState::default(), CsvRecorder::create(&metrics)),
     };
-    let mut m = manifest::Manifest::start(seed, command.into(), cfg.train.threads, state.env_steps);
+    let mut m = manifest::Manifest::start(
+        seed,
+        opts.command.into(),
+        cfg.train.threads,
+        state.env_steps,
+    );
     manifest::write(&dir.join("manifest.json"), &m)?;
     let settings = RunSettings {
         total_env_steps: cfg.train.total_env_steps,
@@ -107,6 +188,7 @@ pub fn run_one(
         log_every_steps: cfg.train.log_every_steps,
         eval_episodes: cfg.eval.episodes,
         eval_deterministic: cfg.eval.deterministic,
+        reset_at_checkpoints: cfg.experiment.deterministic,
     };
     let pb = progress_bar(cfg.train.total_env_steps, seed);
     pb.set_position(state.env_steps);
@@ -160,36 +242,44 @@ pub fn run_one(
     Ok(m)
 }
 
-/// `ltc-bench run`.
+/// `ltc-bench run`: a grid file runs its cells (`crate::grid_run`), an experiment file its seeds.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let cfg = config::load(&args.config, &args.sets)?;
-    let _ = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.train.threads)
-        .build_global();
-    ltc_algos::nn::dense::set_matmul_threads(cfg.train.threads);
+    if crate::grid::is_grid(&args.config) {
+        return crate::grid_run::run(args);
+    }
+    for (flag, given) in [
+        ("--cell", args.cell.is_some()),
+        ("--jobs", args.jobs != 1),
+        ("--scale", args.scale.is_some()),
+        ("--list-cells", args.list_cells),
+    ] {
+        if given {
+            return Err(InputError::new(
+                flag,
+                format!(
+                    "{} is not a grid file (no [grid] table); {flag} applies to grid files only",
+                    args.config.display()
+                ),
+            )
+            .into());
+        }
+    }
+    let cfg = config::load(&args.config, &args.all_sets())?;
+    set_threads(cfg.train.threads);
     let seeds = args
         .seed
         .map_or_else(|| cfg.experiment.seeds.clone(), |s| vec![s]);
     let command = manifest::command_line(std::env::args());
+    let opts = RunOptions {
+        command: &command,
+        allow_budget_change: args.allow_budget_change,
+    };
     let exp_dir = args.out.join(&cfg.experiment.name);
-    let mut lines = vec!["seed,final_eval_return_mean,final_eval_return_std,final_eval_success_rate,wall_s,git_revision".to_string()];
     for &seed in &seeds {
-        let m = run_one(&cfg, seed, &args.out, &command)?;
-        let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
-        lines.push(format!(
-            "{seed},{},{},{},{:.1},{}",
-            f(m.final_eval_return_mean),
-            f(m.final_eval_return_std),
-            f(m.final_eval_success_rate),
-            m.wall_s,
-            m.git_revision
-        ));
+        let m = run_one(&cfg, seed, &args.out, &opts)?;
         tracing::info!(seed, eval_return = ?m.final_eval_return_mean, wall_s = m.wall_s, "run finished");
     }
-    write_atomic(
-        &exp_dir.join("summary.csv"),
-        (lines.join("\n") + "\n").as_bytes(),
-    )?;
+    let rows = crate::summary::write(&exp_dir)?;
     let mut series = Vec::new();
     for &seed in &seeds {
         let p = config::run_dir(&args.out, &cfg, seed).join("metrics.csv");
@@ -200,10 +290,38 @@ pub fn run(args: &RunArgs) -> Result<()> {
         &cfg.experiment.name,
         &exp_dir.join("learning_curve.png"),
     )?;
-    let mut stdout = std::io::stdout().lock();
+    print_rows(&rows)
+}
+
+/// Sizes the global rayon pool and the update's products for `threads` (the first call wins for the pool).
+pub fn set_threads(threads: usize) {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    ltc_algos::nn::dense::set_matmul_threads(threads);
+}
+
+/// Prints summary rows: run, final evaluation return and success, wall time, revision.
+pub fn print_rows(rows: &[crate::summary::RunRow]) -> Result<()> {
     use std::io::Write;
-    for l in &lines {
-        writeln!(stdout, "{l}")?;
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
+        "run,status,env_steps,final_eval_return_mean,final_eval_success_rate,wall_s,git_revision"
+    )?;
+    let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
+    for r in rows {
+        writeln!(
+            stdout,
+            "{},{},{},{},{},{:.1},{}",
+            r.run,
+            r.status,
+            r.env_steps,
+            f(r.final_eval_return_mean),
+            f(r.final_eval_success_rate),
+            r.wall_s,
+            r.git_revision
+        )?;
     }
     Ok(())
 }

@@ -60,7 +60,7 @@ fn ltc_trpo_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
     let base = std::env::temp_dir().join(format!("ltc-catch-agents-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&base);
     let ltc = smoke(
-        "configs/ablation_a.toml",
+        "configs/catch_underarm_ablation_a.toml",
         &base.join("ltc"),
         &["--set", "train.total_env_steps=576"],
     );

@@ -1,45 +1,10 @@
 //! The command line end to end: validation exit codes, the smoke run's outputs, and same-seed determinism.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ltc-bench"));
-    c.current_dir(workspace());
-    c.env("RUST_LOG", "warn");
-    c
-}
+use std::path::PathBuf;
 
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ltc-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run ltc-bench")
-}
-
-/// `ltc-bench run CONFIG --out OUT [--set S]...`.
-fn run_config(config: &str, out: &Path, sets: &[&str]) -> Output {
-    let mut args = vec!["run", config, "--out", out.to_str().expect("path")];
-    for s in sets {
-        args.extend(["--set", s]);
-    }
-    run(&args)
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{metrics_without_wall_clock, run, run_config, text, tmp, workspace};
 
 #[test]
 fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
@@ -190,25 +155,6 @@ fn invalid_run_writes_nothing_and_exits_2() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
-fn metrics_without_wall_clock(path: &Path) -> Vec<Vec<String>> {
-    let mut rd = csv::Reader::from_path(path).expect("metrics.csv");
-    let h: Vec<String> = rd
-        .headers()
-        .expect("header")
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    let keep: Vec<usize> = (0..h.len())
-        .filter(|&i| h[i] != "wall_s" && h[i] != "env_steps_per_s")
-        .collect();
-    let mut rows = vec![keep.iter().map(|&i| h[i].clone()).collect()];
-    for r in rd.records() {
-        let r = r.expect("row");
-        rows.push(keep.iter().map(|&i| r[i].to_owned()).collect());
-    }
-    rows
-}
-
 #[test]
 fn smoke_run_writes_results_and_is_deterministic() {
     let (a, b) = (tmp("smoke-a"), tmp("smoke-b"));
@@ -276,7 +222,13 @@ fn resume_continues_from_checkpoint() {
     let out = tmp("resume");
     let o = run_config("configs/smoke.toml", &out, &["train.total_env_steps=1024"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = run_config("configs/smoke.toml", &out, &[]);
+    let o = run(&[
+        "run",
+        "configs/smoke.toml",
+        "--out",
+        out.to_str().expect("path"),
+        "--allow-budget-change",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let manifest: serde_json::Value = serde_json::from_slice(
         &std::fs::read(out.join("smoke/seed_0/manifest.json")).expect("manifest"),
@@ -305,7 +257,7 @@ fn a_finished_run_started_again_is_left_as_it_is() {
         .as_f64()
         .expect("final eval");
     assert!(
-        summary.contains(&format!("0,{eval},")),
+        summary.contains(&format!(",finished,{eval},")),
         "the summary repeats the finished run's evaluation: {summary}"
     );
 }

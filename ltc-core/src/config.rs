@@ -82,6 +82,11 @@ pub struct ExperimentSection {
     pub seeds: Vec<u64>,
     /// Free text describing the experiment.
     pub description: String,
+    /// Make a run killed at any moment and resumed end identical to an uninterrupted one: the training envs are
+    /// reset (seeded from the run seed and the step) at every checkpoint boundary, as a resumed run's are.
+    /// Off by default: the episodes in progress at each boundary are cut short. Runs are deterministic for a seed
+    /// on one machine either way, at any thread count.
+    pub deterministic: bool,
 }
 
 impl Default for ExperimentSection {
@@ -90,6 +95,7 @@ impl Default for ExperimentSection {
             name: "experiment".into(),
             seeds: vec![0],
             description: String::new(),
+            deterministic: false,
         }
     }
 }

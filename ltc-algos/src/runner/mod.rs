@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use ltc_core::{ActMode, Agent, CoreResult, Recorder, Transition, VecEnv, derive_seed};
+use ltc_core::{ActMode, Agent, CoreError, CoreResult, Recorder, Transition, VecEnv, derive_seed};
 
 use crate::checkpoint::{load_json, save_json};
 use eval::mean_std;
@@ -37,6 +37,10 @@ pub struct RunSettings {
     pub eval_episodes: usize,
     /// Evaluate the deterministic policy.
     pub eval_deterministic: bool,
+    /// Reset every training env (seeded from the run seed and the step) at each checkpoint boundary, as a run
+    /// resumed from that checkpoint does, so that a run killed at any moment and resumed ends identical to an
+    /// uninterrupted one (`experiment.deterministic`). Episodes in progress there are cut short, unrecorded.
+    pub reset_at_checkpoints: bool,
 }
 
 /// Counters saved with checkpoints, so a run can continue.
@@ -59,6 +63,10 @@ pub struct RunState {
     /// The statistics of the latest update (the final row repeats them, so every row has the same columns).
     #[serde(default)]
     pub last_stats: Vec<(String, f64)>,
+    /// The step of the latest metrics row (`None` in checkpoints written before it was kept: taken as the
+    /// checkpoint's step).
+    #[serde(default)]
+    pub last_row_step: Option<u64>,
     /// The final evaluation, once the run has finished (a finished run that is started again returns it instead
     /// of training on).
     #[serde(default)]
@@ -136,6 +144,7 @@ pub fn load_run_state(dir: &Path) -> CoreResult<Option<RunState>> {
 /// Loads `agent` and the runner state from checkpoint folder `dir` to continue a run; `None` (the agent untouched)
 /// when `dir` holds no checkpoint.
 pub fn resume_from(agent: &mut dyn Agent, dir: &Path) -> CoreResult<Option<RunState>> {
+    recover_checkpoint(dir)?;
     let Some(state) = load_run_state(dir)? else {
         return Ok(None);
     };
@@ -268,6 +277,9 @@ fn after_update(
         hooks.recorder.record(&row)?;
         clock.last_row_step = now;
     }
+    let mut state = state.clone();
+    state.last_row_step = Some(clock.last_row_step);
+    let state = &state;
     if let Some(dir) = &hooks.checkpoint_dir
         && crossed(prev, now, settings.checkpoint_every_steps)
     {
@@ -316,7 +328,7 @@ pub fn train(
     let mut clock = Clock {
         start: Instant::now(),
         start_steps: state.env_steps,
-        last_row_step: state.env_steps,
+        last_row_step: state.last_row_step.unwrap_or(state.env_steps),
         last_update_step: state.env_steps,
         times: PhaseTimes::default(),
     };
@@ -335,9 +347,15 @@ pub fn train(
         agent.set_progress(state.env_steps, settings.total_env_steps);
         timed_update(agent, &mut state, &mut clock.times)?;
         if state.env_steps < settings.total_env_steps {
+            let prev = clock.last_update_step;
             after_update(
                 agent, eval_env, settings, seed, &state, &mut clock, &mut hooks,
             )?;
+            if settings.reset_at_checkpoints
+                && crossed(prev, state.env_steps, settings.checkpoint_every_steps)
+            {
+                env.reset(derive_seed(seed, "train", state.env_steps))?;
+            }
         }
     }
     clock.times.loop_s = seconds_since(clock.start);
@@ -384,13 +402,63 @@ fn finish(
     })
 }
 
+fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> CoreError + '_ {
+    move |source| CoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn remove_dir(d: &Path) -> CoreResult<()> {
+    if d.exists() {
+        std::fs::remove_dir_all(d).map_err(io_at(d))?;
+    }
+    Ok(())
+}
+
+/// `<dir>` with `suffix` appended to its last component (`checkpoint.new`, `checkpoint.old`).
+fn sibling(dir: &Path, suffix: &str) -> PathBuf {
+    let mut name = dir.file_name().unwrap_or_default().to_os_string();
+    name.push(suffix);
+    dir.with_file_name(name)
+}
+
+/// Writes the checkpoint whole or not at all: everything goes to `<dir>.new` (the runner state last), then
+/// `<dir>` is swapped for it by two renames. [`recover_checkpoint`] finishes a swap a kill interrupted.
 fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64) -> CoreResult<()> {
-    agent.save(dir)?;
+    let (new, old) = (sibling(dir, ".new"), sibling(dir, ".old"));
+    remove_dir(&new)?;
+    remove_dir(&old)?;
+    std::fs::create_dir_all(&new).map_err(io_at(&new))?;
+    agent.save(&new)?;
     let saved = RunState {
         wall_s,
         ..state.clone()
     };
-    save_json(&dir.join(STATE_FILE), &saved)
+    save_json(&new.join(STATE_FILE), &saved)?;
+    if dir.exists() {
+        std::fs::rename(dir, &old).map_err(io_at(dir))?;
+    }
+    std::fs::rename(&new, dir).map_err(io_at(dir))?;
+    remove_dir(&old)
+}
+
+/// Brings `dir` back to one whole checkpoint after a kill inside [`save_checkpoint`]: a complete `<dir>` wins;
+/// without one, a complete `<dir>.new` (the newer), else `<dir>.old`; leftovers are removed.
+pub fn recover_checkpoint(dir: &Path) -> CoreResult<()> {
+    let (new, old) = (sibling(dir, ".new"), sibling(dir, ".old"));
+    let whole = |d: &Path| d.join(STATE_FILE).is_file();
+    if !whole(dir) {
+        for cand in [&new, &old] {
+            if whole(cand) {
+                remove_dir(dir)?;
+                std::fs::rename(cand, dir).map_err(io_at(dir))?;
+                break;
+            }
+        }
+    }
+    remove_dir(&new)?;
+    remove_dir(&old)
 }
 
 #[cfg(test)]

@@ -136,6 +136,7 @@ fn settings(total: u64, eval_every: u64, checkpoint_every: u64) -> RunSettings {
         log_every_steps: 1000,
         eval_episodes: 2,
         eval_deterministic: true,
+        reset_at_checkpoints: false,
     }
 }
 

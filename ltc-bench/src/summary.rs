@@ -1,0 +1,150 @@
+//! `summary.csv`: one row per run found under an experiment's (or a grid's) folder, read from the runs' own
+//! `manifest.json` and `config.resolved.toml`, so it holds every cell and seed ever run there, whichever invocation
+//! (or Slurm array task) ran it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use ltc_core::write_atomic;
+
+use crate::manifest;
+
+/// One run's line of `summary.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRow {
+    /// The run's folder, relative to the summary's folder (`underarm/ppo/seed_0`, or `seed_0`).
+    pub run: String,
+    /// `env.id` of the run's resolved config.
+    pub task: String,
+    /// The folder above `seed_<n>`: the experiment's name (a grid's variant).
+    pub variant: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// Env steps when the manifest was last written (a run still going: where its invocation started).
+    pub env_steps: u64,
+    /// `finished` (final evaluation written), `running` or `failed` (the manifest's error).
+    pub status: String,
+    /// Final evaluation return mean, when finished.
+    pub final_eval_return_mean: Option<f64>,
+    /// Final evaluation return standard deviation.
+    pub final_eval_return_std: Option<f64>,
+    /// Final evaluation success rate (catch tasks).
+    pub final_eval_success_rate: Option<f64>,
+    /// Wall time of the invocation that wrote the manifest, seconds.
+    pub wall_s: f64,
+    /// The revision that built the binary.
+    pub git_revision: String,
+}
+
+const HEADER: &str = "run,task,variant,seed,env_steps,status,final_eval_return_mean,final_eval_return_std,final_eval_success_rate,wall_s,git_revision";
+
+fn env_id(dir: &Path) -> Result<String> {
+    let p = dir.join("config.resolved.toml");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let t: toml::Table = text
+        .parse()
+        .with_context(|| format!("parsing {}", p.display()))?;
+    Ok(t.get("env")
+        .and_then(|e| e.get("id"))
+        .and_then(|v| v.as_str())
+        .unwrap_or("")
+        .to_owned())
+}
+
+fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let seed = name
+            .strip_prefix("seed_")
+            .and_then(|s| s.parse::<u64>().ok());
+        match (seed, manifest::read(&p.join("manifest.json"))) {
+            (Some(seed), Some(m)) => {
+                let finished = m.final_eval_return_mean.is_some();
+                let status = if finished {
+                    "finished"
+                } else if m.error.is_some() {
+                    "failed"
+                } else {
+                    "running"
+                };
+                rows.push(RunRow {
+                    run: rel(root, &p),
+                    task: env_id(&p)?,
+                    variant: p
+                        .parent()
+                        .and_then(|d| d.file_name())
+                        .and_then(|n| n.to_str())
+                        .unwrap_or("")
+                        .to_owned(),
+                    seed,
+                    env_steps: m.env_steps,
+                    status: status.into(),
+                    final_eval_return_mean: m.final_eval_return_mean,
+                    final_eval_return_std: m.final_eval_return_std,
+                    final_eval_success_rate: m.final_eval_success_rate,
+                    wall_s: m.wall_s,
+                    git_revision: m.git_revision,
+                });
+            }
+            (Some(_), None) => {}
+            (None, _) if name != "checkpoint" && name != "policy" && name != "logs" => {
+                walk(root, &p, rows)?;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn rel(root: &Path, p: &Path) -> String {
+    p.strip_prefix(root)
+        .unwrap_or(p)
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// Every run (a `seed_<n>` folder with a `manifest.json`) under `root`, in path order.
+pub fn collect(root: &Path) -> Result<Vec<RunRow>> {
+    let mut rows = Vec::new();
+    if root.is_dir() {
+        walk(root, root, &mut rows)?;
+    }
+    Ok(rows)
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v}"))
+}
+
+/// Writes `<root>/summary.csv` from [`collect`]; returns the rows.
+pub fn write(root: &Path) -> Result<Vec<RunRow>> {
+    let rows = collect(root)?;
+    let mut text = String::from(HEADER);
+    text.push('\n');
+    for r in &rows {
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{:.1},{}\n",
+            r.run,
+            r.task,
+            r.variant,
+            r.seed,
+            r.env_steps,
+            r.status,
+            opt(r.final_eval_return_mean),
+            opt(r.final_eval_return_std),
+            opt(r.final_eval_success_rate),
+            r.wall_s,
+            r.git_revision
+        ));
+    }
+    write_atomic(&root.join("summary.csv"), text.as_bytes())?;
+    Ok(rows)
+}
