@@ -281,7 +281,7 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
                 .draw_series(bars.iter().map(|r| {
                     Rectangle::new([(x0(&r.0), 0.0), (x0(&r.0) + w * 0.9, r.2)], c.filled())
                 }))?
-                .label(format!("{v}"))
+                .label(v.to_string())
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
             chart.draw_series(bars.iter().map(|r| {
                 let xm = x0(&r.0) + w * 0.45;
