@@ -3,7 +3,7 @@
 //! hold. The paper's tables are data (`data/paper_tables.toml`, with the citation).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use serde::Deserialize;
@@ -170,6 +170,18 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
     s
 }
 
+/// Rescans `dir`'s runs and rewrites its `summary.csv`, figures and `report.md` (titled `name`); returns the rows
+/// and the report. A grid run ends with this, and so does `ltc-bench report`.
+pub fn write_all(dir: &Path, name: &str) -> Result<(Vec<RunRow>, String)> {
+    let rows = summary::write(dir)?;
+    crate::plot_grid::figures(dir, name, &rows)?;
+    let md = render(name, &rows, &paper());
+    let out = dir.join("report.md");
+    ltc_core::write_atomic(&out, md.as_bytes())
+        .with_context(|| format!("writing {}", out.display()))?;
+    Ok((rows, md))
+}
+
 /// `ltc-bench report`.
 pub fn run_report(args: &ReportArgs) -> Result<()> {
     if !args.dir.is_dir() {
@@ -179,8 +191,7 @@ pub fn run_report(args: &ReportArgs) -> Result<()> {
         )
         .into());
     }
-    let rows = summary::write(&args.dir)?;
-    if rows.is_empty() {
+    if summary::collect(&args.dir)?.is_empty() {
         return Err(InputError::new(
             args.dir.display().to_string(),
             "holds no runs (no seed_<n>/manifest.json below it)",
@@ -192,11 +203,7 @@ pub fn run_report(args: &ReportArgs) -> Result<()> {
         .file_name()
         .and_then(|n| n.to_str())
         .unwrap_or("results");
-    crate::plot_grid::figures(&args.dir, name, &rows)?;
-    let md = render(name, &rows, &paper());
-    let out = args.dir.join("report.md");
-    ltc_core::write_atomic(&out, md.as_bytes())
-        .with_context(|| format!("writing {}", out.display()))?;
+    let (_, md) = write_all(&args.dir, name)?;
     use std::io::Write;
     write!(std::io::stdout().lock(), "{md}")?;
     Ok(())

@@ -10,8 +10,8 @@ use anyhow::{Context, Result, bail};
 
 use crate::config::InputError;
 use crate::grid::{self, Cell};
+use crate::manifest;
 use crate::run::{RunArgs, RunOptions, print_rows, run_one, set_threads};
-use crate::{manifest, plot_grid, summary};
 
 /// `ltc-bench run <GRID> [--cell K | --jobs N | --list-cells]`.
 pub fn run(args: &RunArgs) -> Result<()> {
@@ -63,10 +63,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             run_cell(cell, &opts)?;
         }
     }
-    let rows = summary::write(&grid_dir)?;
-    plot_grid::figures(&grid_dir, &g.name, &rows)?;
-    let md = crate::cmd_report::render(&g.name, &rows, &crate::cmd_report::paper());
-    ltc_core::write_atomic(&grid_dir.join("report.md"), md.as_bytes())?;
+    let (rows, _) = crate::cmd_report::write_all(&grid_dir, &g.name)?;
     print_rows(&rows)?;
     if !failed.is_empty() {
         bail!(

@@ -8,7 +8,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use ltc_algos::{RunHooks, RunSettings, RunState, build_agent, resume_from, train};
+use ltc_algos::{
+    RunHooks, RunSettings, RunState, build_agent, recover_checkpoint, resume_from, train,
+};
 use ltc_core::{CsvRecorder, VecEnv, write_atomic};
 
 use crate::config::{self, ExperimentConfig, InputError};
@@ -140,16 +142,19 @@ pub fn run_one(
 ) -> Result<manifest::Manifest> {
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let ckpt = dir.join("checkpoint");
+    if cfg.train.resume {
+        recover_checkpoint(&ckpt)?;
+        if ckpt.is_dir() {
+            check_same_config(&dir, cfg, opts.allow_budget_change)?;
+        }
+    }
     let mut env = make_vec_env(cfg, cfg.train.num_envs)?;
     let mut eval_env = make_vec_env(cfg, cfg.eval.num_envs)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), env.num_envs(), seed)
         .map_err(|e| InputError::new("config", e.to_string()))?;
-    let ckpt = dir.join("checkpoint");
     let metrics = dir.join("metrics.csv");
     let resumed = if cfg.train.resume {
-        if ckpt.is_dir() {
-            check_same_config(&dir, cfg, opts.allow_budget_change)?;
-        }
         resume_from(agent.as_mut(), &ckpt)?
     } else {
         None

@@ -1,25 +1,11 @@
 //! Every algorithm on a catch task through the CLI (a smoke budget: it runs, writes its metrics and its policy), and
 //! `render --policy` drawing a GIF of a trained run's deterministic episode.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ltc-bench"))
-        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."))
-        .env("RUST_LOG", "warn")
-        .args(args)
-        .output()
-        .expect("run ltc-bench")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{run, run_with_flags, text};
 
 const SMALL: &[&str] = &[
     "--set",
@@ -37,10 +23,8 @@ const SMALL: &[&str] = &[
 ];
 
 fn smoke(config: &str, out: &PathBuf, extra: &[&str]) -> PathBuf {
-    let mut args = vec!["run", config, "--out", out.to_str().expect("path")];
-    args.extend_from_slice(SMALL);
-    args.extend_from_slice(extra);
-    let o = run(&args);
+    let flags = [SMALL, extra].concat();
+    let o = run_with_flags(config, out, &flags);
     assert_eq!(o.status.code(), Some(0), "{config} {extra:?}: {}", text(&o));
     let name = std::fs::read_dir(out)
         .expect("out")

@@ -4,7 +4,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{metrics_without_wall_clock, run, run_config, text, tmp, workspace};
+use common::{metrics_without_wall_clock, run, run_config, run_with_flags, text, tmp, workspace};
 
 #[test]
 fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
@@ -222,13 +222,7 @@ fn resume_continues_from_checkpoint() {
     let out = tmp("resume");
     let o = run_config("configs/smoke.toml", &out, &["train.total_env_steps=1024"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = run(&[
-        "run",
-        "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-        "--allow-budget-change",
-    ]);
+    let o = run_with_flags("configs/smoke.toml", &out, &["--allow-budget-change"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let manifest: serde_json::Value = serde_json::from_slice(
         &std::fs::read(out.join("smoke/seed_0/manifest.json")).expect("manifest"),

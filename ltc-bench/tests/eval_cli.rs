@@ -1,31 +1,12 @@
 //! `ltc-bench eval` (a finished run without its checkpoint, the reference policies, bad input) and `ltc-bench
 //! bench train`, end to end; and the final evaluation as the last row of `metrics.csv`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ltc-bench"))
-        .current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."))
-        .env("RUST_LOG", "warn")
-        .args(args)
-        .output()
-        .expect("run ltc-bench")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ltc-eval-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{run, run_config, text, tmp};
 
 fn json_line(o: &Output) -> serde_json::Value {
     assert_eq!(o.status.code(), Some(0), "{}", text(o));
@@ -38,14 +19,11 @@ fn json_line(o: &Output) -> serde_json::Value {
 /// A smoke run (Pendulum, 2 envs × 256 steps per update) with a budget of `total` steps; returns its folder.
 fn smoke_run(name: &str, total: u64) -> PathBuf {
     let out = tmp(name);
-    let o = run(&[
-        "run",
+    let o = run_config(
         "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-        "--set",
-        &format!("train.total_env_steps={total}"),
-    ]);
+        &out,
+        &[&format!("train.total_env_steps={total}")],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     out.join("smoke/seed_0")
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use common::{bin, metrics_without_wall_clock, run, run_config, text, tmp};
+use common::{bin, metrics_without_wall_clock, run, run_config, run_with_flags, text, tmp};
 
 /// A two-variant, two-seed grid over `configs/smoke.toml` (Pendulum, seconds per cell).
 fn write_grid(dir: &Path) -> String {
@@ -161,13 +161,7 @@ fn resuming_under_a_changed_config_is_refused_naming_the_keys() {
         "the budget still differs: {}",
         text(&o)
     );
-    let o = run(&[
-        "run",
-        "configs/smoke.toml",
-        "--out",
-        out.to_str().expect("path"),
-        "--allow-budget-change",
-    ]);
+    let o = run_with_flags("configs/smoke.toml", &out, &["--allow-budget-change"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 }
 

@@ -31,10 +31,14 @@ pub fn run(args: &[&str]) -> Output {
 
 /// `ltc-bench run CONFIG --out OUT [--set S]...`.
 pub fn run_config(config: &str, out: &Path, sets: &[&str]) -> Output {
+    let flags: Vec<&str> = sets.iter().flat_map(|s| ["--set", s]).collect();
+    run_with_flags(config, out, &flags)
+}
+
+/// `ltc-bench run CONFIG --out OUT FLAGS...`.
+pub fn run_with_flags(config: &str, out: &Path, flags: &[&str]) -> Output {
     let mut args = vec!["run", config, "--out", out.to_str().expect("path")];
-    for s in sets {
-        args.extend(["--set", s]);
-    }
+    args.extend_from_slice(flags);
     run(&args)
 }
 
