@@ -56,13 +56,19 @@ impl PaperTables {
     }
 }
 
+/// The variants from best to worst, `a > b`, with equal values as `a = b` (tied names in name order), so that a
+/// tie never reads as an ordering.
 fn order(xs: &[(String, f64)]) -> String {
     let mut v = xs.to_vec();
-    v.sort_by(|a, b| b.1.total_cmp(&a.1));
-    v.iter()
-        .map(|(n, _)| n.as_str())
-        .collect::<Vec<_>>()
-        .join(" > ")
+    v.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    let mut s = String::new();
+    for (i, (name, x)) in v.iter().enumerate() {
+        if i > 0 {
+            s.push_str(if *x == v[i - 1].1 { " = " } else { " > " });
+        }
+        s.push_str(name);
+    }
+    s
 }
 
 /// The report's Markdown.
@@ -263,5 +269,24 @@ mod tests {
             row("underarm", "ppo", 0, 0.5),
         ];
         assert!(render("g", &rows, &p).contains("the paper's ordering holds"));
+        let rows = [
+            row("underarm", "ppo", 0, 0.0),
+            row("underarm", "ltc", 0, 0.0),
+        ];
+        let md = render("g", &rows, &p);
+        assert!(
+            md.contains("here ltc = ppo — the paper's ordering does not hold"),
+            "{md}"
+        );
+        let rows = [
+            row("underarm", "sac", 0, 0.1),
+            row("underarm", "ddpg", 0, 0.0),
+            row("underarm", "trpo", 0, 0.0),
+        ];
+        let md = render("g", &rows, &p);
+        assert!(
+            md.contains("paper trpo > ddpg = sac; here sac > ddpg = trpo"),
+            "{md}"
+        );
     }
 }
