@@ -69,6 +69,12 @@ pub struct PpoConfig {
     /// normalisation of Bjorck et al. 2021 and a Linear output ([`crate::nn::dense::DenseNet::ltc`]). False: the
     /// plain MLP (our default, PPO as Bi-DexHands).
     pub normalization: bool,
+    /// Length of the actor's and value network's penultimate features after the L2 normalisation (with
+    /// `normalization` only; the Lyapunov critic keeps 1): 1.0 is the
+    /// paper's unit sphere. Our addition for the ablation-c study (`results/ltc_catch/README.md`): √width (for
+    /// example 11.31 for 128) gives the output layer features of RMS 1, so that an Adam step moves the policy mean
+    /// about as much as on the plain MLP.
+    pub penultimate_scale: f32,
     /// Initial standard deviation of the state-independent Gaussian policy (Bi-DexHands: 0.8).
     pub init_std: f32,
 }
@@ -99,6 +105,7 @@ impl Default for PpoConfig {
             critic_hidden: vec![1024, 1024, 512],
             activation: Activation::Elu,
             normalization: false,
+            penultimate_scale: 1.0,
             init_std: 0.8,
         }
     }
@@ -132,6 +139,18 @@ impl PpoConfig {
                     "allowed: a non-empty list of positive layer sizes",
                 ));
             }
+        }
+        check_positive(&k("penultimate_scale"), self.penultimate_scale)?;
+        if !self.normalization && self.penultimate_scale != 1.0 {
+            return Err(ConfigError::new(
+                k("penultimate_scale"),
+                format!(
+                    "{} with {} = false; allowed: 1.0 (only the normalised network has a penultimate L2 \
+                     normalisation)",
+                    self.penultimate_scale,
+                    k("normalization")
+                ),
+            ));
         }
         if self.normalization && self.activation != Activation::Elu {
             return Err(ConfigError::new(

@@ -32,6 +32,7 @@ impl ActorCritic {
         let net = |hidden: &[usize], out: usize, out_gain: f32, rng: &mut SeedStream| {
             let (act, norm) = (cfg.activation, cfg.normalization);
             Network::new(obs_dim, hidden, out, act, norm, 2f32.sqrt(), out_gain, rng)
+                .with_l2_scale(cfg.penultimate_scale)
         };
         let actor = net(&cfg.actor_hidden, act_dim, 0.01, rng);
         let critic = net(&cfg.critic_hidden, 1, 1.0, rng);

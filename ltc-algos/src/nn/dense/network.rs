@@ -60,6 +60,15 @@ impl Network {
         matches!(self, Network::Ltc(_))
     }
 
+    /// The normalised network with its penultimate rows of length `scale` ([`DenseNet::set_l2_scale`]); the plain
+    /// MLP unchanged (it has no L2 normalisation; configs reject a scale other than 1 there).
+    pub fn with_l2_scale(mut self, scale: f32) -> Self {
+        if let Network::Ltc(n) = &mut self {
+            n.set_l2_scale(scale);
+        }
+        self
+    }
+
     /// Input width.
     pub fn input_dim(&self) -> usize {
         match self {

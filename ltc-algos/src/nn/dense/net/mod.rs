@@ -87,6 +87,8 @@ pub struct DenseNet {
     infer: Pass,
     /// Backward scratch (two gradients, ping-pong).
     delta: [Vec<f32>; 2],
+    /// Row length after each L2 normalisation layer (1: the paper's unit sphere; see [`Self::set_l2_scale`]).
+    l2_scale: f32,
 }
 
 impl DenseNet {
@@ -169,6 +171,7 @@ impl DenseNet {
             train: Pass::new(n),
             infer: Pass::new(n),
             delta: [Vec::new(), Vec::new()],
+            l2_scale: 1.0,
         };
         for i in 0..n {
             if let Layer::BatchNorm { dim } = net.layers[i] {
@@ -277,6 +280,11 @@ impl DenseNet {
         &self.train.acts[self.layers.len()]
     }
 
+    /// Sets the row length after the L2 normalisation layers to `scale` ([`l2norm`]; 1 by default, the paper's).
+    pub fn set_l2_scale(&mut self, scale: f32) {
+        self.l2_scale = scale;
+    }
+
     fn run(&mut self, pass: &mut Pass, x: &[f32], stats: Stats) {
         let din = self.input_dim().max(1);
         assert!(
@@ -329,7 +337,7 @@ impl DenseNet {
                 y.extend_from_slice(x);
                 activate(y, a);
             }
-            Layer::L2Norm { dim } => l2norm::forward(x, dim, y, &mut pass.norms[i]),
+            Layer::L2Norm { dim } => l2norm::forward(x, dim, self.l2_scale, y, &mut pass.norms[i]),
         }
     }
 
@@ -383,7 +391,7 @@ impl DenseNet {
                 Layer::Act(a) => act_backward(&mut cur, &pass.acts[i + 1], a),
                 Layer::L2Norm { dim } => {
                     let (y, norms) = (&pass.acts[i + 1], &pass.norms[i]);
-                    l2norm::backward(&cur, y, norms, dim, &mut next);
+                    l2norm::backward(&cur, y, norms, (dim, self.l2_scale), &mut next);
                     std::mem::swap(&mut cur, &mut next);
                 }
             }
