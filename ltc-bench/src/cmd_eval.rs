@@ -8,13 +8,14 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use ltc_algos::{EvalResult, build_agent, evaluate};
 use ltc_core::{
-    ActMode, Agent, CoreError, CoreResult, SeedStream, Transition, UpdateStats, rng_for,
+    ActMode, Agent, CoreError, CoreResult, EnvSpec, SeedStream, Transition, UpdateStats, rng_for,
 };
 use ltc_envs::objects::SplitSelection;
 use rand::RngExt;
 use serde_json::json;
 
 use crate::config::{self, ExperimentConfig, InputError};
+use crate::protocol;
 use crate::run::{POLICY_DIR, make_vec_env};
 
 /// A reference policy.
@@ -47,9 +48,17 @@ pub struct EvalArgs {
     /// The task (env id) of a reference policy; `ltc-bench list` shows the allowed values.
     #[arg(long, requires = "policy")]
     pub task: Option<String>,
-    /// Episodes in total (split over the envs, each env a fixed number).
-    #[arg(long, default_value_t = 20)]
-    pub episodes: usize,
+    /// Episodes in total (split over the envs, each env a fixed number; default 20); with `--protocol`, episodes
+    /// per object (default: the run's `protocol.episodes_per_object`).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Run the paper's evaluation protocol (the run's `[protocol]`: META and each object alone on every split)
+    /// and merge its rows into `<RUN_DIR>/eval.csv`.
+    #[arg(long, requires = "run_dir", conflicts_with_all = ["object", "envs"])]
+    pub protocol: bool,
+    /// With `--protocol`: also evaluate META with the observation disturbance (`env.objects.disturbance`).
+    #[arg(long, requires = "protocol")]
+    pub disturbance: bool,
     /// Evaluate on this object split (catch tasks; overrides `env.objects.split`).
     #[arg(long, value_enum)]
     pub split: Option<SplitArg>,
@@ -189,9 +198,13 @@ fn report(
 
 /// `ltc-bench eval`.
 pub fn run_eval(args: &EvalArgs) -> Result<()> {
-    if args.episodes == 0 {
+    if args.episodes == Some(0) {
         return Err(InputError::new("--episodes", "must be at least 1").into());
     }
+    if args.protocol {
+        return run_protocol(args);
+    }
+    let episodes = args.episodes.unwrap_or(20);
     let cfg = match (&args.run_dir, &args.task) {
         (Some(dir), _) => run_config(dir, args)?,
         (None, Some(task)) => task_config(task, args)?,
@@ -210,27 +223,10 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         .num_threads(cfg.train.threads)
         .build_global();
     ltc_algos::nn::dense::set_matmul_threads(cfg.train.threads);
-    let envs = args
-        .envs
-        .unwrap_or(cfg.eval.num_envs)
-        .clamp(1, args.episodes);
+    let envs = args.envs.unwrap_or(cfg.eval.num_envs).clamp(1, episodes);
     let mut env = make_vec_env(&cfg, envs)?;
     let mut agent: Box<dyn Agent> = match &args.run_dir {
-        Some(dir) => {
-            let mut a = build_agent(&cfg.algo, env.spec(), envs, args.seed)
-                .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
-            let policy = dir.join(POLICY_DIR);
-            if !policy.is_dir() {
-                return Err(InputError::new(
-                    policy.display().to_string(),
-                    "no policy folder (a run writes it when it finishes)",
-                )
-                .into());
-            }
-            a.load_policy(&policy)
-                .with_context(|| format!("loading {}", policy.display()))?;
-            a
-        }
+        Some(dir) => load_run_agent(dir, &cfg, env.spec(), envs, args.seed)?,
         None => Box::new(Reference {
             kind: args.policy.unwrap_or(PolicyKind::Zero),
             obs_dim: env.spec().obs_dim,
@@ -242,12 +238,71 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
     let e = evaluate(
         agent.as_mut(),
         &mut env,
-        args.episodes,
+        episodes,
         ActMode::Deterministic,
         args.seed,
     )?;
     let line = serde_json::to_string(&report(&e, args, &cfg, envs))?;
     use std::io::Write;
     writeln!(std::io::stdout().lock(), "{line}")?;
+    Ok(())
+}
+
+/// The run's trained agent with its policy loaded, built for `envs` parallel envs of `spec`.
+fn load_run_agent(
+    dir: &Path,
+    cfg: &ExperimentConfig,
+    spec: &EnvSpec,
+    envs: usize,
+    seed: u64,
+) -> Result<Box<dyn Agent>> {
+    let mut a = build_agent(&cfg.algo, spec, envs, seed)
+        .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
+    let policy = dir.join(POLICY_DIR);
+    if !policy.is_dir() {
+        return Err(InputError::new(
+            policy.display().to_string(),
+            "no policy folder (a run writes it when it finishes)",
+        )
+        .into());
+    }
+    a.load_policy(&policy)
+        .with_context(|| format!("loading {}", policy.display()))?;
+    Ok(a)
+}
+
+/// `ltc-bench eval RUN_DIR --protocol`: the `[protocol]` rows, merged into `eval.csv` and printed as JSON lines.
+fn run_protocol(args: &EvalArgs) -> Result<()> {
+    let dir = args.run_dir.as_deref().expect("clap requires RUN_DIR");
+    let mut cfg = run_config(dir, args)?;
+    if !protocol::applies(&cfg) {
+        return Err(InputError::new(
+            "--protocol",
+            format!(
+                "applies to the catch tasks only; this run's env is {}",
+                cfg.env.id
+            ),
+        )
+        .into());
+    }
+    if let Some(n) = args.episodes {
+        cfg.protocol.episodes_per_object = n;
+    }
+    if let Some(s) = args.split {
+        cfg.protocol.splits = vec![match s {
+            SplitArg::Train => protocol::ProtocolSplit::Train,
+            SplitArg::Test => protocol::ProtocolSplit::Test,
+        }];
+    }
+    cfg.protocol.disturbance |= args.disturbance;
+    crate::run::set_threads(cfg.train.threads);
+    let spec = make_vec_env(&cfg, cfg.eval.num_envs)?.spec().clone();
+    let mut agent = load_run_agent(dir, &cfg, &spec, cfg.eval.num_envs, args.seed)?;
+    let rows = protocol::run(&cfg, &protocol::cells(&cfg), agent.as_mut(), args.seed, dir)?;
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    for r in &rows {
+        writeln!(out, "{}", serde_json::to_string(r)?)?;
+    }
     Ok(())
 }

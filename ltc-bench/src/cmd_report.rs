@@ -1,6 +1,7 @@
 //! `ltc-bench report <RESULTS_DIR>`: rescans the folder's runs (`summary.csv`, the figures), then writes
 //! `report.md`: each (task, variant)'s final success beside the paper's number, and which of the paper's orderings
-//! hold. The paper's tables are data (`data/paper_tables.toml`, with the citation).
+//! hold, then the protocol's per-object and disturbed rows ([`crate::report_tables`]). The paper's tables are data
+//! (`data/paper_tables.toml`, with the citation).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -181,7 +182,9 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
 pub fn write_all(dir: &Path, name: &str) -> Result<(Vec<RunRow>, String)> {
     let rows = summary::write(dir)?;
     crate::plot_grid::figures(dir, name, &rows)?;
-    let md = render(name, &rows, &paper());
+    let p = paper();
+    let mut md = render(name, &rows, &p);
+    md.push_str(&crate::report_tables::render(dir, &rows, &p)?);
     let out = dir.join("report.md");
     ltc_core::write_atomic(&out, md.as_bytes())
         .with_context(|| format!("writing {}", out.display()))?;
@@ -243,7 +246,7 @@ mod tests {
         assert_eq!(p.train_success("abreastin45", "ltc"), Some(68.77));
         assert_eq!(p.train_success("underarm", "ablation_a"), None);
         assert_eq!(p.comparison["test"]["underarm"]["trpo"], 4.425);
-        assert_eq!(p.generalization["overarm"]["scissor"], 56.83);
+        assert_eq!(p.generalization["overarm"]["scissors"], 56.83);
         assert_eq!(p.disturbance["underarm"]["disturbed"], 83.65);
     }
 

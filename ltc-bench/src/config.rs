@@ -8,7 +8,7 @@ use ltc_core::{ConfigError, EvalConfig, ExperimentSection, TrainConfig};
 use ltc_envs::EnvConfig;
 use serde::{Deserialize, Serialize};
 
-/// A whole experiment: `[experiment]`, `[env]`, `[train]`, `[eval]`, `[algo]`.
+/// A whole experiment: `[experiment]`, `[env]`, `[train]`, `[eval]`, `[protocol]`, `[algo]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentConfig {
@@ -18,8 +18,10 @@ pub struct ExperimentConfig {
     pub env: EnvConfig,
     /// Training budget and loop.
     pub train: TrainConfig,
-    /// Evaluation.
+    /// Evaluation during training.
     pub eval: EvalConfig,
+    /// The paper's evaluation protocol after training (`eval.csv`).
+    pub protocol: crate::protocol::ProtocolConfig,
     /// Algorithm and hyperparameters.
     pub algo: AlgoConfig,
 }
@@ -51,6 +53,7 @@ impl ExperimentConfig {
         self.env.validate()?;
         self.train.validate()?;
         self.eval.validate()?;
+        self.protocol.validate()?;
         self.algo.validate()
     }
 
@@ -250,7 +253,8 @@ pub fn flat_keys(cfg: &ExperimentConfig) -> std::collections::BTreeMap<String, S
 }
 
 /// Every key whose value differs between `old` and `new`, as `key: old → new` in key order (`(absent)` for a
-/// key only one side has), leaving out [`RESUME_NEUTRAL_KEYS`] and the keys in `allowed`.
+/// key only one side has), leaving out [`RESUME_NEUTRAL_KEYS`], the `[protocol]` table (it never changes
+/// training) and the keys in `allowed`.
 pub fn changed_keys(
     old: &ExperimentConfig,
     new: &ExperimentConfig,
@@ -261,6 +265,7 @@ pub fn changed_keys(
     let absent = "(absent)".to_string();
     keys.into_iter()
         .filter(|k| !RESUME_NEUTRAL_KEYS.contains(&k.as_str()) && !allowed.contains(&k.as_str()))
+        .filter(|k| !k.starts_with("protocol."))
         .filter_map(|k| {
             let (x, y) = (a.get(k).unwrap_or(&absent), b.get(k).unwrap_or(&absent));
             (x != y).then(|| format!("{k}: {x} → {y}"))

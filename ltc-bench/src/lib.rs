@@ -22,6 +22,8 @@ mod manifest;
 mod peer_mujoco;
 mod plot;
 mod plot_grid;
+mod protocol;
+mod report_tables;
 mod run;
 mod summary;
 

@@ -1,6 +1,8 @@
 //! `ltc-bench run`: one training run per seed, each in `<out>/<experiment>/seed_<seed>/` with the resolved config,
 //! `metrics.csv`, `manifest.json`, `learning_curve.png`, a checkpoint to resume from (`checkpoint/`, git-ignored) and
-//! the final policy (`policy/`: weights and observation normaliser, what `ltc-bench eval <RUN_DIR>` loads).
+//! the final policy (`policy/`: weights and observation normaliser, what `ltc-bench eval <RUN_DIR>` loads) and, for
+//! the catch tasks, `eval.csv` (the `[protocol]` evaluation; a finished run that lacks rows gets them when the
+//! command is run again).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -14,7 +16,7 @@ use ltc_algos::{
 use ltc_core::{CsvRecorder, VecEnv, write_atomic};
 
 use crate::config::{self, ExperimentConfig, InputError};
-use crate::{manifest, plot};
+use crate::{manifest, plot, protocol};
 
 /// Arguments of `ltc-bench run`.
 #[derive(Debug, clap::Args)]
@@ -164,7 +166,20 @@ pub fn run_one(
         && s.final_eval.is_some()
         && let Some(m) = manifest::read(&dir.join("manifest.json"))
     {
-        tracing::info!(dir = %dir.display(), "run already finished; nothing to do (remove its checkpoint/ to train it again)");
+        tracing::info!(dir = %dir.display(), "run already finished (remove its checkpoint/ to train it again)");
+        if protocol::applies(cfg) && cfg.protocol.enabled {
+            let cells = protocol::missing(cfg, &dir)?;
+            if !cells.is_empty() {
+                tracing::info!(
+                    cells = cells.len(),
+                    "evaluating the protocol rows eval.csv lacks"
+                );
+                agent
+                    .load_policy(&dir.join(POLICY_DIR))
+                    .with_context(|| format!("loading {}", dir.join(POLICY_DIR).display()))?;
+                protocol::run(cfg, &cells, agent.as_mut(), seed, &dir)?;
+            }
+        }
         return Ok(m);
     }
     write_atomic(
@@ -238,6 +253,9 @@ pub fn run_one(
     m.final_eval_return_std = Some(eval.return_std);
     m.final_eval_success_rate = eval.success_rate;
     manifest::write(&dir.join("manifest.json"), &m)?;
+    if protocol::applies(cfg) && cfg.protocol.enabled {
+        protocol::run(cfg, &protocol::cells(cfg), agent.as_mut(), seed, &dir)?;
+    }
     let series = plot::read_series(&metrics, &format!("seed {seed}"))?;
     plot::learning_curve(
         &[series],

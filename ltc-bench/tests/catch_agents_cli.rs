@@ -20,6 +20,8 @@ const SMALL: &[&str] = &[
     "train.checkpoint_every_steps=0",
     "--set",
     "train.log_every_steps=72",
+    "--set",
+    "protocol.enabled=false",
 ];
 
 fn smoke(config: &str, out: &PathBuf, extra: &[&str]) -> PathBuf {

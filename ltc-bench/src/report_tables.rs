@@ -1,0 +1,162 @@
+//! The report's protocol section: Tables 1 and 2 (per-object and disturbed success) from the runs' `eval.csv`,
+//! each measured value beside the paper's number for LTC.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::cmd_report::PaperTables;
+use crate::plot_grid::mean_std;
+use crate::protocol;
+use crate::summary::RunRow;
+
+/// (task, split, objects, disturbance) → variant → per-seed success (%), with the episodes per row.
+type Cells = BTreeMap<(String, String, String, bool), BTreeMap<String, Vec<(f64, usize)>>>;
+
+fn collect(root: &Path, rows: &[RunRow]) -> Result<Cells> {
+    let mut cells = Cells::new();
+    for r in rows.iter().filter(|r| r.status == "finished") {
+        for e in protocol::read(&root.join(&r.run))? {
+            let Some(s) = e.success_return else { continue };
+            let key = (
+                r.task.clone(),
+                e.split.clone(),
+                e.objects.clone(),
+                e.disturbance,
+            );
+            cells
+                .entry(key)
+                .or_default()
+                .entry(r.variant.clone())
+                .or_default()
+                .push((100.0 * s, e.episodes));
+        }
+    }
+    Ok(cells)
+}
+
+/// The paper's LTC number for a row of Table 1 or 2.
+fn paper_value(
+    p: &PaperTables,
+    task: &str,
+    split: &str,
+    objects: &str,
+    disturbed: bool,
+) -> Option<f64> {
+    if disturbed {
+        return p.disturbance.get(task)?.get("disturbed").copied();
+    }
+    let key = if objects == "META" {
+        format!("meta_{split}")
+    } else {
+        objects.to_owned()
+    };
+    p.generalization.get(task)?.get(&key).copied()
+}
+
+fn cell_text(v: Option<&Vec<(f64, usize)>>) -> String {
+    match v {
+        None => "—".into(),
+        Some(v) => {
+            let xs: Vec<f64> = v.iter().map(|x| x.0).collect();
+            let (m, sd) = mean_std(&xs);
+            if xs.len() == 1 {
+                format!("{m:.1}")
+            } else {
+                format!("{m:.1} ± {sd:.1} ({} seeds)", xs.len())
+            }
+        }
+    }
+}
+
+/// Markdown for the protocol rows found under `root` (empty when no run has an `eval.csv`).
+pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
+    let cells = collect(root, rows)?;
+    if cells.is_empty() {
+        return Ok(String::new());
+    }
+    let mut s = String::from(
+        "\n## Per object and with the disturbance (Tables 1 and 2; the runs' `eval.csv`)\n\n\
+         The `[protocol]` evaluation after training: the deterministic policy, META (every object of the split in \
+         parallel envs) and each object alone; success = return above the task's threshold. The paper's column is \
+         LTC's (Table 1; Table 2 for the disturbed rows, whose split the paper does not name: 6 objects). Episodes \
+         are per object.\n",
+    );
+    let tasks: BTreeSet<&str> = cells.keys().map(|k| k.0.as_str()).collect();
+    for task in tasks {
+        let keys: Vec<_> = cells.keys().filter(|k| k.0 == task).collect();
+        let variants: BTreeSet<&str> = keys
+            .iter()
+            .flat_map(|k| cells[*k].keys().map(String::as_str))
+            .collect();
+        s.push_str(&format!("\n### {task}\n\n| split | objects | episodes |"));
+        for v in &variants {
+            s.push_str(&format!(" {v} % |"));
+        }
+        s.push_str(" paper LTC % |\n|---|---|---|");
+        s.push_str(&"---|".repeat(variants.len() + 1));
+        s.push('\n');
+        let mut ordered = keys.clone();
+        // META first, then objects by name, then the disturbed rows; train before test.
+        ordered.sort_by_key(|k| (k.3, k.1.clone(), k.2 != "META", k.2.clone()));
+        for k in ordered {
+            let per = &cells[k];
+            let episodes: BTreeSet<usize> = per.values().flatten().map(|x| x.1).collect();
+            let ep: Vec<String> = episodes.iter().map(usize::to_string).collect();
+            let objects = if k.3 {
+                format!("{} (disturbed)", k.2)
+            } else {
+                k.2.clone()
+            };
+            s.push_str(&format!("| {} | {objects} | {} |", k.1, ep.join("/")));
+            for v in &variants {
+                s.push_str(&format!(" {} |", cell_text(per.get(*v))));
+            }
+            let paper = paper_value(p, task, &k.1, &k.2, k.3);
+            s.push_str(&format!(
+                " {} |\n",
+                paper.map_or("—".into(), |x| format!("{x:.2}"))
+            ));
+        }
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cmd_report::paper;
+
+    #[test]
+    fn paper_values_map_rows_to_tables_1_and_2() {
+        let p = paper();
+        assert_eq!(
+            paper_value(&p, "underarm", "train", "META", false),
+            Some(88.99)
+        );
+        assert_eq!(
+            paper_value(&p, "underarm", "test", "META", false),
+            Some(80.47)
+        );
+        assert_eq!(
+            paper_value(&p, "overarm", "test", "scissors", false),
+            Some(56.83)
+        );
+        assert_eq!(
+            paper_value(&p, "underarm", "train", "META", true),
+            Some(83.65)
+        );
+        assert_eq!(paper_value(&p, "underarm", "train", "pear", false), None);
+    }
+
+    #[test]
+    fn cells_print_the_mean_and_spread_over_seeds() {
+        assert_eq!(cell_text(None), "—");
+        assert_eq!(cell_text(Some(&vec![(50.0, 10)])), "50.0");
+        assert_eq!(
+            cell_text(Some(&vec![(40.0, 10), (60.0, 10)])),
+            "50.0 ± 10.0 (2 seeds)"
+        );
+    }
+}
