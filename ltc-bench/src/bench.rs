@@ -163,6 +163,7 @@ pub fn pendulum(args: &PendulumBenchArgs, algo: PendulumAlgo) -> Result<()> {
         eval_episodes: 1,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 1,
     };
     let t = Instant::now();
     let hooks = ltc_algos::RunHooks {

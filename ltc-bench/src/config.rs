@@ -218,8 +218,9 @@ pub fn to_toml(cfg: &ExperimentConfig) -> String {
 /// Keys whose change does not change a run's numbers, so resuming under a different value is allowed:
 /// the thread count (the update's products and the env vector give the same bits on any count,
 /// `docs/throughput.md`), `train.resume` itself, the seed list (a run is one seed) and the description.
-pub const RESUME_NEUTRAL_KEYS: [&str; 4] = [
+pub const RESUME_NEUTRAL_KEYS: [&str; 5] = [
     "train.threads",
+    "train.keep_checkpoints",
     "train.resume",
     "experiment.seeds",
     "experiment.description",

@@ -1,6 +1,7 @@
 //! A grid's figures, from its runs' `metrics.csv`: `learning_curves.png` (one panel per task, one line per variant:
-//! the evaluation return's mean over seeds with a ± std band; the legend gives seeds and mean wall hours) and
-//! `success.png` (the final evaluation's success rate per task and variant, mean ± std over seeds).
+//! the evaluation return's mean over seeds with a ± std band against env steps; the legend gives seeds and mean
+//! wall hours), `learning_curves_wall.png` (the same against wall-clock hours, the mean over seeds at each
+//! evaluation) and `success.png` (the final evaluation's success rate per task and variant, mean ± std over seeds).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,6 +21,26 @@ pub struct Point {
     pub mean: f64,
     /// Population standard deviation over them.
     pub std: f64,
+    /// Mean wall-clock hours over those seeds when they reached the step.
+    pub hours: f64,
+}
+
+/// The x axis of a learning-curve figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// Env steps.
+    Steps,
+    /// Wall-clock hours.
+    Hours,
+}
+
+impl Axis {
+    fn of(self, p: &Point) -> f64 {
+        match self {
+            Axis::Steps => p.step,
+            Axis::Hours => p.hours,
+        }
+    }
 }
 
 /// One variant's line on one task's panel.
@@ -38,8 +59,8 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// `(step, eval_return_mean)` of every evaluation row, and the last `wall_s`.
-fn read_eval(path: &Path) -> Result<(Vec<(u64, f64)>, f64)> {
+/// `(step, eval_return_mean, wall_s)` of every evaluation row, and the last `wall_s`.
+fn read_eval(path: &Path) -> Result<(Vec<(u64, f64, f64)>, f64)> {
     let mut rd =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     let h = rd.headers()?.clone();
@@ -56,7 +77,7 @@ fn read_eval(path: &Path) -> Result<(Vec<(u64, f64)>, f64)> {
             wall = x;
         }
         if let (Some(step), Some(v)) = (get(s), get(e)) {
-            pts.push((step as u64, v));
+            pts.push((step as u64, v, wall));
         }
     }
     Ok((pts, wall))
@@ -89,24 +110,27 @@ pub fn bands(root: &Path, rows: &[RunRow]) -> Result<Vec<(String, Vec<Band>)>> {
     for (task, variants) in order {
         let mut lines = Vec::new();
         for v in variants {
-            let mut by_step: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+            let mut by_step: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
             let (mut seeds, mut wall) = (0, 0.0);
             for r in rows.iter().filter(|r| r.task == task && r.variant == v) {
                 let (pts, w) = read_eval(&root.join(&r.run).join("metrics.csv"))?;
                 seeds += 1;
                 wall += w;
-                for (s, y) in pts {
-                    by_step.entry(s).or_default().push(y);
+                for (s, y, w) in pts {
+                    by_step.entry(s).or_default().push((y, w));
                 }
             }
             let points = by_step
                 .into_iter()
-                .map(|(s, ys)| {
+                .map(|(s, yw)| {
+                    let ys: Vec<f64> = yw.iter().map(|x| x.0).collect();
+                    let ws: Vec<f64> = yw.iter().map(|x| x.1).collect();
                     let (mean, std) = mean_std(&ys);
                     Point {
                         step: s as f64,
                         mean,
                         std,
+                        hours: mean_std(&ws).0 / 3600.0,
                     }
                 })
                 .collect();
@@ -124,13 +148,24 @@ pub fn bands(root: &Path, rows: &[RunRow]) -> Result<Vec<(String, Vec<Band>)>> {
     Ok(panels)
 }
 
-/// Writes `learning_curves.png` and `success.png` into `root`.
+/// Writes `learning_curves.png`, `learning_curves_wall.png` and `success.png` into `root`.
 pub fn figures(root: &Path, title: &str, rows: &[RunRow]) -> Result<()> {
     if rows.is_empty() {
         return Ok(());
     }
     let panels = bands(root, rows)?;
-    curves(&panels, title, &root.join("learning_curves.png"))?;
+    curves(
+        &panels,
+        title,
+        Axis::Steps,
+        &root.join("learning_curves.png"),
+    )?;
+    curves(
+        &panels,
+        title,
+        Axis::Hours,
+        &root.join("learning_curves_wall.png"),
+    )?;
     success(rows, title, &root.join("success.png"))
 }
 
@@ -139,7 +174,7 @@ fn grid_shape(n: usize) -> (usize, usize) {
     (n.div_ceil(cols), cols)
 }
 
-fn curves(panels: &[(String, Vec<Band>)], title: &str, out: &Path) -> Result<()> {
+fn curves(panels: &[(String, Vec<Band>)], title: &str, axis: Axis, out: &Path) -> Result<()> {
     ensure_font();
     let (nr, nc) = grid_shape(panels.len());
     ltc_core::write_atomic_with(out, |tmp| -> Result<()> {
@@ -152,9 +187,13 @@ fn curves(panels: &[(String, Vec<Band>)], title: &str, out: &Path) -> Result<()>
         )?;
         for (area, (task, lines)) in root.split_evenly((nr, nc)).iter().zip(panels) {
             let pts = lines.iter().flat_map(|l| &l.points);
-            let (mut x1, mut y0, mut y1) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
+            let x_min: f64 = match axis {
+                Axis::Steps => 1.0,
+                Axis::Hours => 1e-3,
+            };
+            let (mut x1, mut y0, mut y1) = (x_min, f64::INFINITY, f64::NEG_INFINITY);
             for p in pts {
-                x1 = x1.max(p.step);
+                x1 = x1.max(axis.of(p));
                 y0 = y0.min(p.mean - p.std);
                 y1 = y1.max(p.mean + p.std);
             }
@@ -170,20 +209,29 @@ fn curves(panels: &[(String, Vec<Band>)], title: &str, out: &Path) -> Result<()>
                 .build_cartesian_2d(0.0..x1 * 1.02, (y0 - pad)..(y1 + pad))?;
             chart
                 .configure_mesh()
-                .x_desc("env steps")
+                .x_desc(match axis {
+                    Axis::Steps => "env steps",
+                    Axis::Hours => "wall-clock hours",
+                })
                 .y_desc("eval return")
-                .x_label_formatter(&|x| steps_label(*x))
+                .x_label_formatter(&|x| match axis {
+                    Axis::Steps => steps_label(*x),
+                    Axis::Hours => format!("{x:.2}"),
+                })
                 .label_style(("sans-serif", 13))
                 .draw()?;
             for (i, l) in lines.iter().enumerate() {
                 let c = COLORS[i % COLORS.len()];
-                let mut poly: Vec<(f64, f64)> =
-                    l.points.iter().map(|p| (p.step, p.mean + p.std)).collect();
-                poly.extend(l.points.iter().rev().map(|p| (p.step, p.mean - p.std)));
+                let mut poly: Vec<(f64, f64)> = l
+                    .points
+                    .iter()
+                    .map(|p| (axis.of(p), p.mean + p.std))
+                    .collect();
+                poly.extend(l.points.iter().rev().map(|p| (axis.of(p), p.mean - p.std)));
                 chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))?;
                 chart
                     .draw_series(LineSeries::new(
-                        l.points.iter().map(|p| (p.step, p.mean)),
+                        l.points.iter().map(|p| (axis.of(p), p.mean)),
                         c.stroke_width(2),
                     ))?
                     .label(l.label.clone())

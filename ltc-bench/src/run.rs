@@ -209,6 +209,7 @@ pub fn run_one(
         eval_episodes: cfg.eval.episodes,
         eval_deterministic: cfg.eval.deterministic,
         reset_at_checkpoints: cfg.experiment.deterministic,
+        keep_checkpoints: cfg.train.keep_checkpoints,
     };
     let pb = progress_bar(cfg.train.total_env_steps, seed);
     pb.set_position(state.env_steps);

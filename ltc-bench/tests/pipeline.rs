@@ -87,6 +87,7 @@ fn a_grid_runs_by_cell_and_by_jobs_and_its_summary_accumulates() {
     assert_eq!(rows(&summary), 4, "every cell, the earlier one included");
     for f in [
         "learning_curves.png",
+        "learning_curves_wall.png",
         "success.png",
         "report.md",
         "logs/cell_0.log",

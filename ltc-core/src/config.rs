@@ -133,6 +133,9 @@ pub struct TrainConfig {
     pub log_every_steps: u64,
     /// Continue from the run folder's checkpoint if one exists.
     pub resume: bool,
+    /// Checkpoints kept: the newest in `checkpoint/`, the older ones as `checkpoint.<env steps>/` beside it (to
+    /// go back to one, move it to `checkpoint/`; later `metrics.csv` rows are dropped on resume).
+    pub keep_checkpoints: usize,
 }
 
 impl Default for TrainConfig {
@@ -145,6 +148,7 @@ impl Default for TrainConfig {
             checkpoint_every_steps: 50_000,
             log_every_steps: 2_000,
             resume: true,
+            keep_checkpoints: 3,
         }
     }
 }
@@ -154,7 +158,8 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_positive("train.total_env_steps", self.total_env_steps)?;
         check_range("train.num_envs", self.num_envs, 1, 65_536)?;
-        check_range("train.threads", self.threads, 1, 1024)
+        check_range("train.threads", self.threads, 1, 1024)?;
+        check_range("train.keep_checkpoints", self.keep_checkpoints, 1, 1000)
     }
 }
 

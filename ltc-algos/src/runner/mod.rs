@@ -41,6 +41,9 @@ pub struct RunSettings {
     /// resumed from that checkpoint does, so that a run killed at any moment and resumed ends identical to an
     /// uninterrupted one (`experiment.deterministic`). Episodes in progress there are cut short, unrecorded.
     pub reset_at_checkpoints: bool,
+    /// Checkpoints kept: the newest in the checkpoint folder, the older ones as `<folder>.<env steps>` beside it
+    /// (1: only the newest).
+    pub keep_checkpoints: usize,
 }
 
 /// Counters saved with checkpoints, so a run can continue.
@@ -283,7 +286,13 @@ fn after_update(
     if let Some(dir) = &hooks.checkpoint_dir
         && crossed(prev, now, settings.checkpoint_every_steps)
     {
-        save_checkpoint(agent, dir, state, clock.wall(state))?;
+        save_checkpoint(
+            agent,
+            dir,
+            state,
+            clock.wall(state),
+            settings.keep_checkpoints,
+        )?;
     }
     let return_mean = (!state.recent_returns.is_empty())
         .then(|| mean_std(&state.recent_returns.iter().copied().collect::<Vec<_>>()).0);
@@ -393,7 +402,7 @@ fn finish(
     hooks.recorder.record(&row)?;
     if let Some(dir) = &hooks.checkpoint_dir {
         state.final_eval = Some(final_eval.clone());
-        save_checkpoint(agent, dir, &state, wall)?;
+        save_checkpoint(agent, dir, &state, wall, settings.keep_checkpoints)?;
     }
     Ok(TrainOutcome {
         final_eval,
@@ -424,8 +433,15 @@ fn sibling(dir: &Path, suffix: &str) -> PathBuf {
 }
 
 /// Writes the checkpoint whole or not at all: everything goes to `<dir>.new` (the runner state last), then
-/// `<dir>` is swapped for it by two renames. [`recover_checkpoint`] finishes a swap a kill interrupted.
-fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64) -> CoreResult<()> {
+/// `<dir>` is swapped for it by two renames. [`recover_checkpoint`] finishes a swap a kill interrupted. With
+/// `keep` > 1 the replaced checkpoint becomes `<dir>.<its env steps>` and only the newest `keep - 1` of those stay.
+fn save_checkpoint(
+    agent: &dyn Agent,
+    dir: &Path,
+    state: &RunState,
+    wall_s: f64,
+    keep: usize,
+) -> CoreResult<()> {
     let (new, old) = (sibling(dir, ".new"), sibling(dir, ".old"));
     remove_dir(&new)?;
     remove_dir(&old)?;
@@ -440,7 +456,51 @@ fn save_checkpoint(agent: &dyn Agent, dir: &Path, state: &RunState, wall_s: f64)
         std::fs::rename(dir, &old).map_err(io_at(dir))?;
     }
     std::fs::rename(&new, dir).map_err(io_at(dir))?;
-    remove_dir(&old)
+    if keep > 1 && old.join(STATE_FILE).is_file() {
+        let steps = load_json::<RunState>(&old.join(STATE_FILE))?.env_steps;
+        if steps < state.env_steps {
+            let kept = sibling(dir, &format!(".{steps}"));
+            remove_dir(&kept)?;
+            std::fs::rename(&old, &kept).map_err(io_at(&kept))?;
+        }
+    }
+    remove_dir(&old)?;
+    prune_history(dir, keep.saturating_sub(1))
+}
+
+/// The older checkpoints beside `dir` (`<dir>.<env steps>`), oldest first.
+pub fn checkpoint_history(dir: &Path) -> CoreResult<Vec<(u64, PathBuf)>> {
+    let (Some(parent), Some(name)) = (dir.parent(), dir.file_name().and_then(|n| n.to_str()))
+    else {
+        return Ok(Vec::new());
+    };
+    if !parent.is_dir() {
+        return Ok(Vec::new());
+    }
+    let mut out: Vec<(u64, PathBuf)> = std::fs::read_dir(parent)
+        .map_err(io_at(parent))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let n = p.file_name()?.to_str()?;
+            let steps = n
+                .strip_prefix(name)?
+                .strip_prefix('.')?
+                .parse::<u64>()
+                .ok()?;
+            Some((steps, p))
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+fn prune_history(dir: &Path, keep: usize) -> CoreResult<()> {
+    let history = checkpoint_history(dir)?;
+    let drop = history.len().saturating_sub(keep);
+    for (_, p) in &history[..drop] {
+        remove_dir(p)?;
+    }
+    Ok(())
 }
 
 /// Brings `dir` back to one whole checkpoint after a kill inside [`save_checkpoint`]: a complete `<dir>` wins;

@@ -137,6 +137,7 @@ fn settings(total: u64, eval_every: u64, checkpoint_every: u64) -> RunSettings {
         eval_episodes: 2,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 2,
     }
 }
 
@@ -228,7 +229,22 @@ fn evaluations_and_checkpoints_follow_intervals_that_are_not_multiples_of_the_ro
             .env_steps,
         40
     );
+    // keep_checkpoints = 2: the one before the final one stays beside it, under its step; none older.
+    let history = checkpoint_history(&dir).expect("history");
+    assert_eq!(history.len(), 1, "{history:?}");
+    let (steps, kept) = &history[0];
+    assert!(*steps > 14 && *steps < 40, "{steps}");
+    assert_eq!(
+        load_run_state(kept)
+            .expect("state")
+            .expect("saved")
+            .env_steps,
+        *steps
+    );
     let _ = std::fs::remove_dir_all(dir);
+    for (_, p) in history {
+        let _ = std::fs::remove_dir_all(p);
+    }
 }
 
 #[test]
