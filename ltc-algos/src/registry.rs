@@ -187,6 +187,7 @@ fn unknown_algo(name: &str) -> ConfigError {
 impl AlgoConfig {
     /// Checks the name, the named algorithm's table and its estimator name.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check_unused_tables()?;
         match self.name.as_str() {
             "ppo" => {
                 self.ppo.validate("algo.ppo")?;
@@ -204,6 +205,54 @@ impl AlgoConfig {
             "sac" => self.sac.validate("algo.sac"),
             "ddpg" => self.ddpg.validate("algo.ddpg"),
             other => Err(unknown_algo(other)),
+        }
+    }
+}
+
+impl AlgoConfig {
+    /// The `[algo.*]` tables `name` reads.
+    fn tables_used(&self) -> &'static [&'static str] {
+        match self.name.as_str() {
+            "ppo" => &["ppo"],
+            "ltc" => &["ppo", "ltc"],
+            "trpo" => &["trpo"],
+            "sac" => &["sac"],
+            "ddpg" => &["ddpg"],
+            _ => &[],
+        }
+    }
+
+    /// Refuses an `[algo.*]` table that differs from its defaults while `name` does not read it (a config key that
+    /// would be parsed and then ignored). A resolved config lists every table, the unused ones at their defaults.
+    fn check_unused_tables(&self) -> Result<(), ConfigError> {
+        let set = [
+            ("ppo", self.ppo != PpoConfig::default()),
+            ("ltc", self.ltc != LtcConfig::default()),
+            ("trpo", self.trpo != TrpoConfig::default()),
+            ("sac", self.sac != SacConfig::default()),
+            ("ddpg", self.ddpg != DdpgConfig::default()),
+        ];
+        let used = self.tables_used();
+        if used.is_empty() {
+            return Ok(());
+        }
+        match set
+            .iter()
+            .find(|(t, changed)| *changed && !used.contains(t))
+        {
+            None => Ok(()),
+            Some((t, _)) => Err(ConfigError::new(
+                format!("algo.{t}"),
+                format!(
+                    "is set, but algo.name = \"{}\" does not read it (it reads {}); remove [algo.{t}] or \
+                     choose the algorithm that uses it",
+                    self.name,
+                    used.iter()
+                        .map(|u| format!("[algo.{u}]"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )),
         }
     }
 }

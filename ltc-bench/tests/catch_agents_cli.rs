@@ -84,8 +84,6 @@ fn ltc_trpo_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
     for algo in ["sac", "ddpg"] {
         let extra = [
             "--set",
-            &format!("algo.name=\"{algo}\"") as &str,
-            "--set",
             "train.total_env_steps=1800",
             "--set",
             &format!("algo.{algo}.hidden=[32, 32]"),
@@ -96,7 +94,8 @@ fn ltc_trpo_sac_and_ddpg_run_on_underarm_and_a_policy_renders() {
             "--set",
             &format!("algo.{algo}.learning_starts=900"),
         ];
-        smoke("configs/catch_underarm_ppo.toml", &base.join(algo), &extra);
+        let config = format!("configs/catch_underarm_{algo}.toml");
+        smoke(&config, &base.join(algo), &extra);
     }
     let gif_dir = base.join("gif");
     let o = run(&[

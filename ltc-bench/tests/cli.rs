@@ -30,6 +30,19 @@ fn validate_accepts_shipped_configs_and_rejects_a_typo_with_exit_2() {
         msg.contains("bad.toml") && msg.contains("algo.ppo.clip_epss") && msg.contains("clip_eps"),
         "{msg}"
     );
+    // A table the selected algorithm does not read is refused, not ignored.
+    let o = run(&[
+        "validate",
+        "configs/smoke.toml",
+        "--set",
+        "algo.sac.batch_size=7",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let msg = text(&o);
+    assert!(
+        msg.contains("algo.sac") && msg.contains("does not read it"),
+        "{msg}"
+    );
 }
 
 #[test]
