@@ -63,6 +63,7 @@ fn rows(cfg: &AlgoConfig, seed: u64, total: u64) -> Vec<Vec<(String, Value)>> {
         eval_episodes: 2,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 1,
     };
     let hooks = RunHooks {
         recorder: &mut rec,

@@ -31,8 +31,11 @@ fn algo(name: &str, estimator: &str, betas: [f32; 3]) -> AlgoConfig {
     a.ppo.actor_hidden = vec![16, 16];
     a.ppo.critic_hidden = vec![16, 16];
     a.ppo.advantage_estimator = estimator.into();
-    [a.ltc.beta1, a.ltc.beta2, a.ltc.beta3] = betas;
-    a.ltc.lyapunov.hidden = vec![16, 16];
+    if name == "ltc" {
+        // Only LTC reads [algo.ltc]; set for another algorithm it is refused.
+        [a.ltc.beta1, a.ltc.beta2, a.ltc.beta3] = betas;
+        a.ltc.lyapunov.hidden = vec![16, 16];
+    }
     a
 }
 
@@ -45,6 +48,7 @@ fn settings(total: u64) -> RunSettings {
         eval_episodes: 2,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 1,
     }
 }
 

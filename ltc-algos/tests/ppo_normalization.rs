@@ -49,6 +49,7 @@ fn run(agent: &mut dyn Agent, total: u64, seed: u64) -> Vec<Record> {
         eval_episodes: 2,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 1,
     };
     let (mut env, mut eval_env) = (vec_env(4), vec_env(2));
     train(

@@ -45,6 +45,7 @@ fn settings(total: u64) -> RunSettings {
         eval_episodes: 4,
         eval_deterministic: true,
         reset_at_checkpoints: false,
+        keep_checkpoints: 1,
     }
 }
 

@@ -59,8 +59,11 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
+/// One evaluation row: env steps, evaluation return, wall seconds.
+type EvalPoint = (u64, f64, f64);
+
 /// `(step, eval_return_mean, wall_s)` of every evaluation row, and the last `wall_s`.
-fn read_eval(path: &Path) -> Result<(Vec<(u64, f64, f64)>, f64)> {
+fn read_eval(path: &Path) -> Result<(Vec<EvalPoint>, f64)> {
     let mut rd =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     let h = rd.headers()?.clone();

@@ -1,6 +1,8 @@
 //! The throw-catch environment: one rapier world per env with two Shadow-style hands (free, force-driven bases),
 //! the object, a ground plane at z = 0, and a goal pose (a marker only: no body, no collisions). 60 Hz control,
 //! `physics.substeps` physics steps per control step. Reset puts bodies back; the world is never rebuilt.
+//! With `[env.objects.disturbance]` enabled, reset moves the hands' start poses and every observation carries noise
+//! (`disturbance.rs`).
 
 use ltc_core::{Env, EnvError, EnvSpec, SeedStream, StepInfo, StepOutcome};
 use rand::{RngExt, SeedableRng};
@@ -12,10 +14,11 @@ use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::pipeline::PhysicsWorld;
 
 use super::config::{CatchConfig, SuccessMetric};
+use super::disturbance::Disturbance;
 use super::error::{CatchError, CatchResult};
 use super::obs::{
     ACT_DIM, CONTROL_DT, FORCE_UNIT, HAND_ACTIONS, OBS_CLIP, ObsState, TORQUE_UNIT,
-    clip_observation, equilibrium, layout, write_observation,
+    clip_observation, equilibrium, layout, write_raw_observation,
 };
 use super::reset::{ResetState, check_reset};
 use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
@@ -103,7 +106,9 @@ pub struct CatchEnv {
     pub(super) dof_limits: [[f32; 2]; NUM_JOINTS],
     pub(super) goal_rot: Rotation,
     pub(super) last_actions: [f32; ACT_DIM],
-    rng: SeedStream,
+    pub(super) rng: SeedStream,
+    /// `[env.objects.disturbance]` when enabled (`None`: nothing drawn, nothing changed).
+    pub(super) disturbance: Option<Disturbance>,
     steps: usize,
     episode_return: f64,
 }
@@ -201,6 +206,7 @@ impl CatchEnv {
             goal_rot: Rotation::IDENTITY,
             last_actions: [0.0; ACT_DIM],
             rng: SeedStream::seed_from_u64(seed),
+            disturbance: Disturbance::new(&objects.disturbance, seed),
             steps: 0,
             episode_return: 0.0,
         };
@@ -300,7 +306,7 @@ impl CatchEnv {
     }
 
     /// The plain observation state (fingertip wrenches zero when `fresh`).
-    fn obs_state(&self, fresh: bool) -> CatchResult<ObsState> {
+    pub(super) fn obs_state(&self, fresh: bool) -> CatchResult<ObsState> {
         let (pos, rot, linvel, angvel) = self.object_state()?;
         let hand = |i: usize| {
             let last = &self.last_actions[i * HAND_ACTIONS..(i + 1) * HAND_ACTIONS];
@@ -318,18 +324,26 @@ impl CatchEnv {
         })
     }
 
-    /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`) and clips
-    /// it. A non-finite value is an error naming its observation group.
-    fn write_obs(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
+    /// Writes the current observation (fingertip wrenches from the last physics step; zero with `fresh`; with the
+    /// observation disturbance, when on, drawn anew) and clips it. A non-finite value is an error naming its
+    /// observation group.
+    fn write_obs(&mut self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
+        if let Some(d) = &mut self.disturbance {
+            d.draw_observation();
+        }
         self.raw_observation(obs, fresh)?;
         clip_observation(obs);
         Ok(())
     }
 
-    /// The observation before the ±5 clip (fingertip wrenches zero with `fresh`), checked finite: what the soak
-    /// tests bound.
+    /// The observation before the ±5 clip (fingertip wrenches zero with `fresh`; the observation disturbance, when
+    /// on, as drawn for the last observation: nothing is drawn here), checked finite: what the soak tests bound.
     pub fn raw_observation(&self, obs: &mut [f32], fresh: bool) -> CatchResult<()> {
-        write_observation(&self.obs_state(fresh)?, obs);
+        let mut state = self.obs_state(fresh)?;
+        if let Some(d) = &self.disturbance {
+            d.observe(&mut state);
+        }
+        write_raw_observation(&state, obs);
         match obs.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => {
@@ -461,11 +475,14 @@ impl CatchEnv {
             let u: f32 = self.rng.random_range(-1.0..=1.0);
             *x = noise * (l[0] + (l[1] - l[0]) * u);
         }
-        let poses = [self.params.thrower.pose(), self.params.catcher.pose()];
+        let mut poses = [self.params.thrower, self.params.catcher];
+        if let Some(d) = &mut self.disturbance {
+            poses = d.draw_hand_poses(poses)?;
+        }
         for (hand, pose) in self.hands.iter_mut().zip(poses) {
             hand.reset(
                 &q,
-                pose,
+                pose.pose(),
                 &mut self.world.bodies,
                 &mut self.world.multibody_joints,
             )?;
@@ -512,6 +529,9 @@ impl CatchEnv {
     pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> CatchResult<()> {
         if let Some(s) = seed {
             self.rng = SeedStream::seed_from_u64(s);
+            if let Some(d) = &mut self.disturbance {
+                d.reseed(s);
+            }
         }
         self.reset_episode()
             .and_then(|()| self.write_obs(obs, true))

@@ -6,9 +6,12 @@
 //! - [`write_observation`] / [`layout`], [`reward_terms`], [`check_reset`]: pure functions over plain state.
 //! - [`CatchEnv`]: the `ltc_core::Env`; [`build_catch_env`] builds env `index` of `count` from configs.
 //! - [`scene_outline`]: the scene as plain point sets, for drawing.
+//! - [`disturb_hand_poses`] / [`disturb_observation`]: the paper's disturbance test (`[env.objects.disturbance]`),
+//!   which [`CatchEnv`] applies when it is enabled.
 
 mod assets;
 mod config;
+mod disturbance;
 mod env;
 mod error;
 mod obs;
@@ -23,6 +26,7 @@ pub use config::{
     ActionConfig, CatchConfig, CatchRandomization, PhysicsConfig, ResetConfig, RewardConfig,
     SuccessConfig, SuccessMetric,
 };
+pub use disturbance::{disturb_hand_poses, disturb_observation};
 pub use env::CatchEnv;
 pub use error::{CatchError, CatchResult};
 pub use obs::{

@@ -104,8 +104,11 @@ impl Default for RandomizationConfig {
     }
 }
 
-/// `[objects.disturbance]`: the paper's observation-disturbance robustness test (rebuttal, §7.6), used at
-/// evaluation. Every magnitude is a half-width: each component gets `U(-m, m)`.
+/// `[objects.disturbance]`: the paper's disturbance robustness test (appendix, "Challenge 2"; rebuttal, §7.6),
+/// used at evaluation. Every magnitude is a half-width: each component gets `U(-m, m)`. The catch env applies it:
+/// the hand terms move the hands' start poses once per episode (a physical change), the object and goal terms are
+/// drawn for every observation and change the observed values only (never the physics, resets or reward). Its
+/// draws come from the env's own `"disturbance"` stream, so switching it on leaves every other draw unchanged.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DisturbanceConfig {
@@ -119,9 +122,13 @@ pub struct DisturbanceConfig {
     pub object_position_m: f32,
     /// Observed object-orientation noise per axis, degrees (paper: 20).
     pub object_orientation_deg: f32,
+    /// Observed goal-position noise per axis, metres (paper: 0.05, "for the position and pose measurements of the
+    /// object and target").
+    pub goal_position_m: f32,
     /// Observed goal-orientation noise per axis, degrees (paper: 20).
     pub goal_orientation_deg: f32,
-    /// Relative observed object-velocity noise: velocity × (1 + U(-f, f)) (paper: 0.2).
+    /// Relative observed object-velocity noise: linear and angular velocity each × (1 + U(-f, f)) per axis
+    /// (paper: 0.2).
     pub object_velocity_fraction: f32,
 }
 
@@ -133,6 +140,7 @@ impl Default for DisturbanceConfig {
             hand_distance_m: 0.05,
             object_position_m: 0.05,
             object_orientation_deg: 20.0,
+            goal_position_m: 0.05,
             goal_orientation_deg: 20.0,
             object_velocity_fraction: 0.2,
         }
@@ -291,6 +299,12 @@ impl DisturbanceConfig {
             self.object_orientation_deg,
             0.0,
             180.0,
+        )?;
+        check_range(
+            "objects.disturbance.goal_position_m",
+            self.goal_position_m,
+            0.0,
+            1.0,
         )?;
         check_range(
             "objects.disturbance.goal_orientation_deg",
@@ -492,6 +506,27 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(c.validate().expect_err("dir").key, "objects.dir");
+    }
+
+    #[test]
+    fn disturbance_goal_position_is_validated_and_defaults_to_paper() {
+        assert_eq!(DisturbanceConfig::default().goal_position_m, 0.05);
+        let mut c = ObjectsConfig::default();
+        c.disturbance.goal_position_m = -0.01;
+        assert_eq!(
+            c.validate().expect_err("negative").key,
+            "objects.disturbance.goal_position_m"
+        );
+        c.disturbance.goal_position_m = 1.5;
+        assert_eq!(
+            c.validate().expect_err("too large").key,
+            "objects.disturbance.goal_position_m"
+        );
+        let c: ObjectsConfig =
+            toml::from_str("[disturbance]\nenabled = true\ngoal_position_m = 0.02").expect("parse");
+        assert!(c.disturbance.enabled);
+        assert_eq!(c.disturbance.goal_position_m, 0.02);
+        assert_eq!(c.disturbance.object_position_m, 0.05);
     }
 
     #[test]

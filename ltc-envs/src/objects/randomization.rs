@@ -109,24 +109,31 @@ pub fn sample_randomization(cfg: &RandomizationConfig, rng: &mut impl Rng) -> Ob
     }
 }
 
-/// One draw of the observation disturbance (all zero, multipliers one, when disabled). Angles in radians.
+/// One draw of the paper's disturbance (all zero, multipliers one, when disabled). Angles in radians; a rotation
+/// "per axis" is the rotation vector (scaled axis, world frame) with these components, so each axis's share of the
+/// rotation is bounded by its magnitude.
 ///
-/// The hand terms change the physical setup (draw once per episode); the object and goal terms are observation
-/// noise (draw every step and add to the observed values only).
+/// The hand terms change the physical setup (the catch env uses the draw at reset for the whole episode); the
+/// object and goal terms are observation noise (the env draws anew for every observation and adds them to the
+/// observed values only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObservationDisturbance {
-    /// Rotation offset per axis of each hand's base pose, radians (`[thrower, catcher]`).
+    /// Rotation vector of each hand's base pose offset, radians (`[thrower, catcher]`).
     pub hand_rotation: [[f32; 3]; 2],
     /// Change of the distance between the two hands, metres (split evenly between them).
     pub hand_distance: f32,
     /// Noise added to the observed object position, metres.
     pub object_position: [f32; 3],
-    /// Rotation noise per axis of the observed object orientation, radians.
+    /// Rotation vector of the noise composed with the observed object orientation, radians.
     pub object_rotation: [f32; 3],
-    /// Rotation noise per axis of the observed goal orientation, radians.
+    /// Noise added to the observed goal position, metres.
+    pub goal_position: [f32; 3],
+    /// Rotation vector of the noise composed with the observed goal orientation, radians.
     pub goal_rotation: [f32; 3],
-    /// Per-axis multiplier of the observed object linear and angular velocity.
+    /// Per-axis multiplier of the observed object linear velocity.
     pub object_velocity_scale: [f32; 3],
+    /// Per-axis multiplier of the observed object angular velocity (drawn apart from the linear one).
+    pub object_angvel_scale: [f32; 3],
 }
 
 impl ObservationDisturbance {
@@ -136,13 +143,15 @@ impl ObservationDisturbance {
         hand_distance: 0.0,
         object_position: [0.0; 3],
         object_rotation: [0.0; 3],
+        goal_position: [0.0; 3],
         goal_rotation: [0.0; 3],
         object_velocity_scale: [1.0; 3],
+        object_angvel_scale: [1.0; 3],
     };
 }
 
-/// Draws a disturbance from `cfg` (each component `U(-m, m)`); returns [`ObservationDisturbance::NONE`] without
-/// drawing when `cfg.enabled` is false.
+/// Draws a disturbance from `cfg` (each component `U(-m, m)`, a zero magnitude draws nothing); returns
+/// [`ObservationDisturbance::NONE`] without drawing when `cfg.enabled` is false.
 pub fn sample_disturbance(cfg: &DisturbanceConfig, rng: &mut impl Rng) -> ObservationDisturbance {
     if !cfg.enabled {
         return ObservationDisturbance::NONE;
@@ -157,14 +166,18 @@ pub fn sample_disturbance(cfg: &DisturbanceConfig, rng: &mut impl Rng) -> Observ
     let object_rotation = axes(deg(cfg.object_orientation_deg));
     let goal_rotation = axes(deg(cfg.goal_orientation_deg));
     let object_velocity_scale = axes(cfg.object_velocity_fraction).map(|d| 1.0 + d);
+    let goal_position = axes(cfg.goal_position_m);
+    let object_angvel_scale = axes(cfg.object_velocity_fraction).map(|d| 1.0 + d);
     let hand_distance = symmetric(rng, cfg.hand_distance_m);
     ObservationDisturbance {
         hand_rotation,
         hand_distance,
         object_position,
         object_rotation,
+        goal_position,
         goal_rotation,
         object_velocity_scale,
+        object_angvel_scale,
     }
 }
 
@@ -197,9 +210,11 @@ mod tests {
             assert!(
                 d.object_position.iter().all(|x| x.abs() <= 0.05) && d.hand_distance.abs() <= 0.05
             );
+            assert!(d.goal_position.iter().all(|x| x.abs() <= 0.05));
             assert!(
                 d.object_velocity_scale
                     .iter()
+                    .chain(&d.object_angvel_scale)
                     .all(|s| (0.8..=1.2).contains(s))
             );
             max_obj_rot =
