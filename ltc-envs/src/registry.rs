@@ -73,6 +73,7 @@ fn unknown_id(id: &str) -> ConfigError {
 impl EnvConfig {
     /// Checks the id and the selected environment's table.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check_unused_tables()?;
         match self.id.as_str() {
             "pendulum" => self.pendulum.validate(),
             id if Task::from_id(id).is_some() => self
@@ -118,6 +119,36 @@ impl EnvConfig {
 }
 
 impl EnvConfig {
+    /// Refuses a table the selected environment does not read, set to other than its defaults (a key that would be
+    /// parsed and ignored): `[env.pendulum]` for a catch task, `[env.catch]`, `[env.hand]` or `[env.objects]` for
+    /// Pendulum. A resolved config lists every table, the unused ones at their defaults.
+    fn check_unused_tables(&self) -> Result<(), ConfigError> {
+        let unused = if self.id == "pendulum" {
+            [
+                ("env.catch", self.catch != CatchConfig::default()),
+                ("env.hand", self.hand != HandConfig::default()),
+                ("env.objects", self.objects != ObjectsConfig::default()),
+            ]
+            .into_iter()
+            .find(|t| t.1)
+        } else if Task::from_id(&self.id).is_some() {
+            (self.pendulum != PendulumConfig::default()).then_some(("env.pendulum", true))
+        } else {
+            None
+        };
+        match unused {
+            None => Ok(()),
+            Some((table, _)) => Err(ConfigError::new(
+                table,
+                format!(
+                    "is set, but env.id = \"{}\" does not read it; remove [{table}] or choose an environment \
+                     that uses it",
+                    self.id
+                ),
+            )),
+        }
+    }
+
     /// `catch` with `task` set from the catch task id `id`.
     fn catch_config(&self, id: &str) -> CatchConfig {
         CatchConfig {
@@ -130,6 +161,26 @@ impl EnvConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_table_the_environment_does_not_read_is_refused() {
+        let cfg: EnvConfig =
+            toml::from_str("id = \"underarm\"\n[pendulum]\ng = 9.0").expect("parse");
+        assert_eq!(cfg.validate().expect_err("unused").key, "env.pendulum");
+        let cfg: EnvConfig =
+            toml::from_str("id = \"pendulum\"\n[objects]\nsplit = \"test\"").expect("parse");
+        assert_eq!(cfg.validate().expect_err("unused").key, "env.objects");
+        let resolved = toml::to_string(&EnvConfig {
+            id: "pendulum".into(),
+            ..EnvConfig::default()
+        })
+        .expect("serialise");
+        let back: EnvConfig = toml::from_str(&resolved).expect("parse");
+        assert!(
+            back.validate().is_ok(),
+            "defaults everywhere else: {resolved}"
+        );
+    }
 
     #[test]
     fn the_task_is_named_once_by_env_id() {
