@@ -23,6 +23,7 @@ mod peer_mujoco;
 mod plot;
 mod plot_grid;
 mod protocol;
+mod replay;
 mod report_tables;
 mod run;
 mod summary;
@@ -69,6 +70,8 @@ enum Command {
     Describe(cmd_catch::DescribeArgs),
     /// Draw the catch tasks' initial scenes (PNG, three orthographic views each).
     Render(cmd_render::RenderArgs),
+    /// Draw one deterministic episode of a finished catch run's policy as a shaded 3-D GIF (optionally OBJ frames).
+    Replay(replay::ReplayArgs),
     /// Print the object catalog; with `--out DIR` write the shape-feature CSV and figure.
     Objects(cmd_objects::ObjectsArgs),
     /// Print the five fingertip site positions (forearm frame, m) of a hand file for 24 joint angles, as JSON.
@@ -159,6 +162,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::HandFk(a) => cmd_hand::run_hand_fk(&a),
         Command::Describe(a) => cmd_catch::run_describe(&a),
         Command::Render(a) => cmd_render::run_render(&a),
+        Command::Replay(a) => replay::run_replay(&a),
         Command::Objects(a) => cmd_objects::run_objects(&a),
     }
 }

@@ -34,6 +34,9 @@ pub struct ProtocolConfig {
     /// Also evaluate META on each split with `env.objects.disturbance` switched on (Table 2); the disturbance's
     /// magnitudes come from that table.
     pub disturbance: bool,
+    /// Also write `replay.gif` in the run folder: one deterministic episode with the split's first object, drawn
+    /// as `ltc-bench replay` draws it (480 px, reset seed = the run's seed).
+    pub replay: bool,
 }
 
 impl Default for ProtocolConfig {
@@ -44,6 +47,7 @@ impl Default for ProtocolConfig {
             splits: vec![ProtocolSplit::Train, ProtocolSplit::Test],
             per_object: true,
             disturbance: false,
+            replay: false,
         }
     }
 }

@@ -180,6 +180,7 @@ pub fn run_one(
                 protocol::run(cfg, &cells, agent.as_mut(), seed, &dir)?;
             }
         }
+        write_replay(cfg, &dir, seed)?;
         return Ok(m);
     }
     write_atomic(
@@ -257,6 +258,7 @@ pub fn run_one(
     if protocol::applies(cfg) && cfg.protocol.enabled {
         protocol::run(cfg, &protocol::cells(cfg), agent.as_mut(), seed, &dir)?;
     }
+    write_replay(cfg, &dir, seed)?;
     let series = plot::read_series(&metrics, &format!("seed {seed}"))?;
     plot::learning_curve(
         &[series],
@@ -264,6 +266,16 @@ pub fn run_one(
         &dir.join("learning_curve.png"),
     )?;
     Ok(m)
+}
+
+/// `protocol.replay`: the run's `replay.gif`, unless it is there already.
+fn write_replay(cfg: &ExperimentConfig, dir: &Path, seed: u64) -> Result<()> {
+    if cfg.protocol.replay && protocol::applies(cfg) && !dir.join(crate::replay::RUN_GIF).is_file()
+    {
+        let gif = crate::replay::write_run_gif(dir, seed)?;
+        tracing::info!(gif = %gif.display(), "replay written");
+    }
+    Ok(())
 }
 
 /// `ltc-bench run`: a grid file runs its cells (`crate::grid_run`), an experiment file its seeds.

@@ -42,8 +42,16 @@ fn a_catch_run_writes_its_protocol_rows_and_later_runs_add_rows_without_losing_a
     );
     assert!(first.iter().any(|r| r.starts_with("test,remote,false,1,")));
 
-    // The same command with the disturbance asked for: training is not repeated, one row is added.
-    let sets = [SMALL, &["protocol.disturbance=true"]].concat();
+    assert!(
+        !dir.join("replay.gif").exists(),
+        "protocol.replay is off by default"
+    );
+    // The same command with the disturbance and the replay asked for: training is not repeated, one row is added.
+    let sets = [
+        SMALL,
+        &["protocol.disturbance=true", "protocol.replay=true"],
+    ]
+    .concat();
     let o = run_config("configs/catch_underarm_ppo.toml", &out, &sets);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let second = rows(&dir);
