@@ -55,6 +55,37 @@ fn paper_value(
     p.generalization.get(task)?.get(&key).copied()
 }
 
+/// The comparison table's META numbers of the variants named like its algorithms (`ppo 70.74, ltc 88.99`), for
+/// undisturbed META rows; `—` otherwise.
+fn comparison_values(
+    p: &PaperTables,
+    task: &str,
+    split: &str,
+    objects: &str,
+    disturbed: bool,
+    variants: &BTreeSet<&str>,
+) -> String {
+    let row = (objects == "META" && !disturbed)
+        .then(|| p.comparison.get(split).and_then(|t| t.get(task)))
+        .flatten();
+    let found: Vec<String> = row
+        .map(|r| {
+            variants
+                .iter()
+                .filter_map(|v| {
+                    r.get(&v.to_ascii_lowercase())
+                        .map(|x| format!("{v} {x:.2}"))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    if found.is_empty() {
+        "—".into()
+    } else {
+        found.join(", ")
+    }
+}
+
 fn cell_text(v: Option<&Vec<(f64, usize)>>) -> String {
     match v {
         None => "—".into(),
@@ -94,12 +125,12 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
         for v in &variants {
             s.push_str(&format!(" {v} % |"));
         }
-        s.push_str(" paper LTC % |\n|---|---|---|");
-        s.push_str(&"---|".repeat(variants.len() + 1));
+        s.push_str(" paper LTC % | paper, comparison table % |\n|---|---|---|");
+        s.push_str(&"---|".repeat(variants.len() + 2));
         s.push('\n');
         let mut ordered = keys.clone();
         // META first, then objects by name, then the disturbed rows; train before test.
-        ordered.sort_by_key(|k| (k.3, k.1.clone(), k.2 != "META", k.2.clone()));
+        ordered.sort_by_key(|k| (k.3, k.1 != "train", k.1.clone(), k.2 != "META", k.2.clone()));
         for k in ordered {
             let per = &cells[k];
             let episodes: BTreeSet<usize> = per.values().flatten().map(|x| x.1).collect();
@@ -115,8 +146,9 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
             }
             let paper = paper_value(p, task, &k.1, &k.2, k.3);
             s.push_str(&format!(
-                " {} |\n",
-                paper.map_or("—".into(), |x| format!("{x:.2}"))
+                " {} | {} |\n",
+                paper.map_or("—".into(), |x| format!("{x:.2}")),
+                comparison_values(p, task, &k.1, &k.2, k.3, &variants)
             ));
         }
     }
@@ -148,6 +180,15 @@ mod tests {
             Some(83.65)
         );
         assert_eq!(paper_value(&p, "underarm", "train", "pear", false), None);
+        let v: BTreeSet<&str> = ["ppo", "ltc", "mine"].into_iter().collect();
+        assert_eq!(
+            comparison_values(&p, "underarm", "test", "META", false, &v),
+            "ltc 73.51, ppo 65.81"
+        );
+        assert_eq!(
+            comparison_values(&p, "underarm", "test", "apple", false, &v),
+            "—"
+        );
     }
 
     #[test]
