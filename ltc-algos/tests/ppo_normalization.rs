@@ -157,7 +157,7 @@ fn save_then_load_is_lossless_and_mismatched_networks_are_errors() {
         .expect_err("a normalised policy into a plain agent");
     assert!(
         err.to_string()
-            .contains("normalization = true, this agent has false"),
+            .contains("saved with BatchNorm layers (algo.ppo.normalization, algo.ppo.batch_norm), this agent has them without"),
         "{err}"
     );
     plain.save(&second).expect("save plain");
@@ -166,11 +166,50 @@ fn save_then_load_is_lossless_and_mismatched_networks_are_errors() {
         .expect_err("a plain policy into a normalised agent");
     assert!(
         err.to_string()
-            .contains("normalization = false, this agent has true"),
+            .contains("saved without BatchNorm layers (algo.ppo.normalization, algo.ppo.batch_norm), this agent has them with"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(first);
     let _ = std::fs::remove_dir_all(second);
+}
+
+#[test]
+fn the_normalised_network_without_batch_norm_trains_saves_and_loads() {
+    let spec = vec_env(1).spec().clone();
+    let mut cfg = ppo(true, 2, 4);
+    cfg.ppo.batch_norm = false;
+    let mut agent = build_agent(&cfg, &spec, 4, 3).expect("agent");
+    let rows = run(agent.as_mut(), 2 * 256, 3);
+    assert!(metric(&rows, "policy_loss").iter().all(|v| v.is_finite()));
+    let dir = temp_dir("no-bn");
+    agent.save(&dir).expect("save");
+    let text = std::fs::read(dir.join("model.safetensors")).expect("model file");
+    assert!(
+        !String::from_utf8_lossy(&text).contains("running_mean"),
+        "no BatchNorm statistics saved"
+    );
+    let mut loaded = build_agent(&cfg, &spec, 4, 4).expect("agent");
+    loaded.load(&dir).expect("load");
+    let obs: Vec<f32> = (0..12).map(|i| ((i as f32) * 0.3).cos()).collect();
+    assert_eq!(
+        loaded.act(&obs, ActMode::Deterministic).expect("act"),
+        agent.act(&obs, ActMode::Deterministic).expect("act")
+    );
+    let with_bn = build_agent(&ppo(true, 2, 4), &spec, 4, 3).expect("agent");
+    let saved = temp_dir("with-bn");
+    with_bn.save(&saved).expect("save");
+    assert!(
+        loaded.load(&saved).is_err(),
+        "a BatchNorm policy does not load"
+    );
+    let mut plain = ppo(false, 2, 4);
+    plain.ppo.batch_norm = false;
+    assert_eq!(
+        plain.validate().expect_err("needs normalization").key,
+        "algo.ppo.batch_norm"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(saved);
 }
 
 #[test]

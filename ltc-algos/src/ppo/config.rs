@@ -75,6 +75,10 @@ pub struct PpoConfig {
     /// example 11.31 for 128) gives the output layer features of RMS 1, so that an Adam step moves the policy mean
     /// about as much as on the plain MLP.
     pub penultimate_scale: f32,
+    /// With `normalization`: keep the BatchNorm1d layers (true, the paper's network). False drops them and keeps the
+    /// Linear → ELU blocks and the penultimate L2 normalisation: our study variant, to tell BatchNorm's part in
+    /// ablation c from the L2 normalisation's (`results/ltc_catch/README.md`).
+    pub batch_norm: bool,
     /// Initial standard deviation of the state-independent Gaussian policy (Bi-DexHands: 0.8).
     pub init_std: f32,
 }
@@ -106,6 +110,7 @@ impl Default for PpoConfig {
             activation: Activation::Elu,
             normalization: false,
             penultimate_scale: 1.0,
+            batch_norm: true,
             init_std: 0.8,
         }
     }
@@ -141,6 +146,15 @@ impl PpoConfig {
             }
         }
         check_positive(&k("penultimate_scale"), self.penultimate_scale)?;
+        if !self.normalization && !self.batch_norm {
+            return Err(ConfigError::new(
+                k("batch_norm"),
+                format!(
+                    "false with {} = false; allowed: true (only the normalised network has BatchNorm layers)",
+                    k("normalization")
+                ),
+            ));
+        }
         if !self.normalization && self.penultimate_scale != 1.0 {
             return Err(ConfigError::new(
                 k("penultimate_scale"),

@@ -31,8 +31,13 @@ impl ActorCritic {
     pub fn new(cfg: &PpoConfig, obs_dim: usize, act_dim: usize, rng: &mut SeedStream) -> Self {
         let net = |hidden: &[usize], out: usize, out_gain: f32, rng: &mut SeedStream| {
             let (act, norm) = (cfg.activation, cfg.normalization);
-            Network::new(obs_dim, hidden, out, act, norm, 2f32.sqrt(), out_gain, rng)
-                .with_l2_scale(cfg.penultimate_scale)
+            let gains = (2f32.sqrt(), out_gain);
+            let net = if norm && !cfg.batch_norm {
+                Network::ltc_without_batch_norm(obs_dim, hidden, out, gains, rng)
+            } else {
+                Network::new(obs_dim, hidden, out, act, norm, gains.0, gains.1, rng)
+            };
+            net.with_l2_scale(cfg.penultimate_scale)
         };
         let actor = net(&cfg.actor_hidden, act_dim, 0.01, rng);
         let critic = net(&cfg.critic_hidden, 1, 1.0, rng);
@@ -105,14 +110,15 @@ impl ActorCritic {
         let file = load_tensors(path)?;
         // The first BatchNorm of the normalised actor sits at index 1 (after the first Linear).
         let saved = file.contains("actor.layers.1.running_mean");
-        if saved != self.is_normalized() {
-            let says = |on: bool| if on { "true" } else { "false" };
+        if saved != self.actor.has_batch_norm() {
+            let says = |on: bool| if on { "with" } else { "without" };
             return Err(CoreError::Checkpoint {
                 path: path.to_owned(),
                 message: format!(
-                    "the policy was saved with algo.ppo.normalization = {}, this agent has {}",
+                    "the policy was saved {} BatchNorm layers (algo.ppo.normalization, algo.ppo.batch_norm), this \
+                     agent has them {}",
                     says(saved),
-                    says(self.is_normalized())
+                    says(self.actor.has_batch_norm())
                 ),
             });
         }

@@ -24,6 +24,7 @@ pub use matmul::{
 };
 pub use mlp::DenseMlp;
 pub use net::{
-    BN_EPS, BN_MOMENTUM, DenseNet, L2_EPS, LTC_HIDDEN_GAIN, Layer, ltc_layers, mlp_layers,
+    BN_EPS, BN_MOMENTUM, DenseNet, L2_EPS, LTC_HIDDEN_GAIN, Layer, ltc_layers, ltc_layers_with,
+    mlp_layers,
 };
 pub use network::Network;

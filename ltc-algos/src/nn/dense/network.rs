@@ -60,6 +60,25 @@ impl Network {
         matches!(self, Network::Ltc(_))
     }
 
+    /// The normalised network without its BatchNorm1d layers (Linear → ELU blocks, the penultimate L2
+    /// normalisation, a Linear output; [`super::ltc_layers_with`]), weights drawn as [`Self::new`] draws them.
+    pub fn ltc_without_batch_norm(
+        input: usize,
+        hidden: &[usize],
+        output: usize,
+        (hidden_gain, out_gain): (f32, f32),
+        rng: &mut SeedStream,
+    ) -> Self {
+        let layers = super::ltc_layers_with(input, hidden, output, false);
+        Network::Ltc(Box::new(DenseNet::new(
+            input,
+            layers,
+            hidden_gain,
+            out_gain,
+            rng,
+        )))
+    }
+
     /// The normalised network with its penultimate rows of length `scale` ([`DenseNet::set_l2_scale`]); the plain
     /// MLP unchanged (it has no L2 normalisation; configs reject a scale other than 1 there).
     pub fn with_l2_scale(mut self, scale: f32) -> Self {
@@ -67,6 +86,14 @@ impl Network {
             n.set_l2_scale(scale);
         }
         self
+    }
+
+    /// Whether the network has BatchNorm1d layers (what its saved files hold running statistics for).
+    pub fn has_batch_norm(&self) -> bool {
+        match self {
+            Network::Mlp(_) => false,
+            Network::Ltc(n) => n.has_batch_norm(),
+        }
     }
 
     /// Input width.

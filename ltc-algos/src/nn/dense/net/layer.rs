@@ -69,6 +69,17 @@ impl Layer {
 /// Linear → BatchNorm1d → ELU, then the L2 normalisation of the last hidden features, then a Linear output.
 /// Without hidden layers, the single Linear layer.
 pub fn ltc_layers(input: usize, hidden: &[usize], output: usize) -> Vec<Layer> {
+    ltc_layers_with(input, hidden, output, true)
+}
+
+/// [`ltc_layers`], or with `batch_norm = false` the same without the BatchNorm1d layers (Linear → ELU blocks, the
+/// penultimate L2 normalisation, a Linear output; a study variant, `algo.ppo.batch_norm`).
+pub fn ltc_layers_with(
+    input: usize,
+    hidden: &[usize],
+    output: usize,
+    batch_norm: bool,
+) -> Vec<Layer> {
     let mut layers = Vec::with_capacity(3 * hidden.len() + 2);
     let mut width = input;
     for &h in hidden {
@@ -76,7 +87,9 @@ pub fn ltc_layers(input: usize, hidden: &[usize], output: usize) -> Vec<Layer> {
             input: width,
             output: h,
         });
-        layers.push(Layer::BatchNorm { dim: h });
+        if batch_norm {
+            layers.push(Layer::BatchNorm { dim: h });
+        }
         layers.push(Layer::Act(Activation::Elu));
         width = h;
     }

@@ -23,7 +23,7 @@ mod tests_burn;
 
 pub use batchnorm::{BN_EPS, BN_MOMENTUM};
 pub use l2norm::L2_EPS;
-pub use layer::{Layer, ltc_layers, mlp_layers};
+pub use layer::{Layer, ltc_layers, ltc_layers_with, mlp_layers};
 
 use ltc_core::{CoreError, CoreResult, SeedStream};
 
