@@ -185,6 +185,7 @@ pub fn write_all(dir: &Path, name: &str) -> Result<(Vec<RunRow>, String)> {
     let p = paper();
     let mut md = render(name, &rows, &p);
     md.push_str(&crate::report_tables::render(dir, &rows, &p)?);
+    crate::report_tables::figures(dir, &rows, &p)?;
     let out = dir.join("report.md");
     ltc_core::write_atomic(&out, md.as_bytes())
         .with_context(|| format!("writing {}", out.display()))?;

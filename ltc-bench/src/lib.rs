@@ -22,6 +22,7 @@ mod manifest;
 mod peer_mujoco;
 mod plot;
 mod plot_grid;
+mod plot_objects;
 mod protocol;
 mod replay;
 mod report_tables;

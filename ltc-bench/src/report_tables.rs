@@ -8,11 +8,12 @@ use anyhow::Result;
 
 use crate::cmd_report::PaperTables;
 use crate::plot_grid::mean_std;
+use crate::plot_objects::Group;
 use crate::protocol;
 use crate::summary::RunRow;
 
 /// (task, split, objects, disturbance) → variant → per-seed success (%), with the episodes per row.
-type Cells = BTreeMap<(String, String, String, bool), BTreeMap<String, Vec<(f64, usize)>>>;
+type Cells = BTreeMap<Key, BTreeMap<String, Vec<(f64, usize)>>>;
 
 fn collect(root: &Path, rows: &[RunRow]) -> Result<Cells> {
     let mut cells = Cells::new();
@@ -101,6 +102,55 @@ fn cell_text(v: Option<&Vec<(f64, usize)>>) -> String {
     }
 }
 
+type Key = (String, String, String, bool);
+
+/// Train before test, META first, then objects by name, then the disturbed rows.
+fn ordered(mut keys: Vec<&Key>) -> Vec<&Key> {
+    keys.sort_by_key(|k| (k.3, k.1 != "train", k.1.clone(), k.2 != "META", k.2.clone()));
+    keys
+}
+
+/// Writes `per_object_<task>.png` into `root` for every task with protocol rows.
+pub fn figures(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<()> {
+    let cells = collect(root, rows)?;
+    let tasks: BTreeSet<&str> = cells.keys().map(|k| k.0.as_str()).collect();
+    for task in tasks {
+        let keys: Vec<&Key> = cells.keys().filter(|k| k.0 == task).collect();
+        let variants: Vec<&str> = keys
+            .iter()
+            .flat_map(|k| cells[*k].keys().map(String::as_str))
+            .collect::<BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let groups: Vec<Group> = ordered(keys)
+            .into_iter()
+            .map(|k| {
+                let per = &cells[k];
+                let label = match (k.2.as_str(), k.3) {
+                    ("META", false) => format!("{} META", k.1),
+                    ("META", true) => format!("{} disturbed", k.1),
+                    (o, _) => o.to_owned(),
+                };
+                let values = variants
+                    .iter()
+                    .map(|v| {
+                        per.get(*v)
+                            .map(|xs| mean_std(&xs.iter().map(|x| x.0).collect::<Vec<_>>()).0)
+                    })
+                    .collect();
+                Group {
+                    label,
+                    values,
+                    paper: paper_value(p, task, &k.1, &k.2, k.3),
+                }
+            })
+            .collect();
+        let out = root.join(format!("per_object_{task}.png"));
+        crate::plot_objects::figure(task, &variants, &groups, &out)?;
+    }
+    Ok(())
+}
+
 /// Markdown for the protocol rows found under `root` (empty when no run has an `eval.csv`).
 pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
     let cells = collect(root, rows)?;
@@ -116,7 +166,7 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
     );
     let tasks: BTreeSet<&str> = cells.keys().map(|k| k.0.as_str()).collect();
     for task in tasks {
-        let keys: Vec<_> = cells.keys().filter(|k| k.0 == task).collect();
+        let keys: Vec<&Key> = cells.keys().filter(|k| k.0 == task).collect();
         let variants: BTreeSet<&str> = keys
             .iter()
             .flat_map(|k| cells[*k].keys().map(String::as_str))
@@ -128,10 +178,7 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
         s.push_str(" paper LTC % | paper, comparison table % |\n|---|---|---|");
         s.push_str(&"---|".repeat(variants.len() + 2));
         s.push('\n');
-        let mut ordered = keys.clone();
-        // META first, then objects by name, then the disturbed rows; train before test.
-        ordered.sort_by_key(|k| (k.3, k.1 != "train", k.1.clone(), k.2 != "META", k.2.clone()));
-        for k in ordered {
+        for k in ordered(keys) {
             let per = &cells[k];
             let episodes: BTreeSet<usize> = per.values().flatten().map(|x| x.1).collect();
             let ep: Vec<String> = episodes.iter().map(usize::to_string).collect();
