@@ -248,8 +248,9 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// The run's trained agent with its policy loaded, built for `envs` parallel envs of `spec`.
-fn load_run_agent(
+/// The run's trained agent (`cfg` its resolved config) with its final policy (`<dir>/policy/`) loaded, built for
+/// `envs` parallel envs of `spec`. Used by `eval`, `replay` and `render --policy`.
+pub fn load_run_agent(
     dir: &Path,
     cfg: &ExperimentConfig,
     spec: &EnvSpec,

@@ -290,20 +290,7 @@ fn episode_scenes(
 /// `dir/policy`.
 fn load_policy(config: &Path, dir: &Path, spec: &ltc_core::EnvSpec) -> Result<Box<dyn Agent>> {
     let cfg = crate::config::load(config, &[])?;
-    let mut agent = ltc_algos::build_agent(&cfg.algo, spec, 1, 0)
-        .map_err(|e| InputError::new(config.display().to_string(), e.to_string()))?;
-    let policy = dir.join(crate::run::POLICY_DIR);
-    if !policy.is_dir() {
-        return Err(InputError::new(
-            policy.display().to_string(),
-            "no policy folder (a run writes it when it finishes)",
-        )
-        .into());
-    }
-    agent
-        .load_policy(&policy)
-        .with_context(|| format!("loading {}", policy.display()))?;
-    Ok(agent)
+    crate::cmd_eval::load_run_agent(dir, &cfg, spec, 1, 0)
 }
 
 /// The GIF palette: the 6 × 6 × 6 colour cube (levels 0, 51, …, 255).

@@ -5,24 +5,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{run, run_with_flags, text};
-
-const SMALL: &[&str] = &[
-    "--set",
-    "train.num_envs=9",
-    "--set",
-    "eval.num_envs=9",
-    "--set",
-    "eval.episodes=9",
-    "--set",
-    "train.eval_every_steps=0",
-    "--set",
-    "train.checkpoint_every_steps=0",
-    "--set",
-    "train.log_every_steps=72",
-    "--set",
-    "protocol.enabled=false",
-];
+use common::{SMALL_CATCH as SMALL, run, run_with_flags, text};
 
 fn smoke(config: &str, out: &PathBuf, extra: &[&str]) -> PathBuf {
     let flags = [SMALL, extra].concat();

@@ -5,25 +5,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{run, run_with_flags, text, tmp};
+use common::{SMALL_CATCH, run, run_with_flags, text, tmp};
 
 const SMALL: &[&str] = &[
     "--set",
-    "train.num_envs=9",
-    "--set",
-    "eval.num_envs=9",
-    "--set",
-    "eval.episodes=9",
-    "--set",
-    "train.eval_every_steps=0",
-    "--set",
-    "train.checkpoint_every_steps=0",
-    "--set",
-    "train.log_every_steps=72",
-    "--set",
     "train.total_env_steps=288",
-    "--set",
-    "protocol.enabled=false",
     "--set",
     "algo.ppo.actor_hidden=[32, 32]",
     "--set",
@@ -32,7 +18,8 @@ const SMALL: &[&str] = &[
 
 /// Trains the tiny run; its `seed_0` folder.
 fn tiny_run(out: &Path) -> PathBuf {
-    let o = run_with_flags("configs/catch_underarm_ppo.toml", out, SMALL);
+    let flags = [SMALL_CATCH, SMALL].concat();
+    let o = run_with_flags("configs/catch_underarm_ppo.toml", out, &flags);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let dir = out.join("catch_underarm_ppo").join("seed_0");
     assert!(dir.join("policy").is_dir(), "{}", dir.display());

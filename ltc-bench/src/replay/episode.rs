@@ -98,20 +98,7 @@ pub fn load_agent(
     spec: &ltc_core::EnvSpec,
     seed: u64,
 ) -> Result<Box<dyn Agent>> {
-    let mut agent = ltc_algos::build_agent(&cfg.algo, spec, 1, seed)
-        .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
-    let policy = run.join(crate::run::POLICY_DIR);
-    if !policy.is_dir() {
-        return Err(InputError::new(
-            policy.display().to_string(),
-            "no policy folder (a run writes it when it finishes)",
-        )
-        .into());
-    }
-    agent
-        .load_policy(&policy)
-        .with_context(|| format!("loading {}", policy.display()))?;
-    Ok(agent)
+    crate::cmd_eval::load_run_agent(run, cfg, spec, 1, seed)
 }
 
 /// One recorded moment: the scene after `step` control steps and the return summed so far.

@@ -70,3 +70,22 @@ pub fn metrics_without_wall_clock(path: &Path) -> Vec<Vec<String>> {
     }
     rows
 }
+
+/// `--set` flags that shrink a catch run to seconds: 9 envs (one per training object), 9 evaluation episodes, no
+/// periodic evaluation or checkpoint, a row every 72 steps, no `[protocol]` evaluation.
+pub const SMALL_CATCH: &[&str] = &[
+    "--set",
+    "train.num_envs=9",
+    "--set",
+    "eval.num_envs=9",
+    "--set",
+    "eval.episodes=9",
+    "--set",
+    "train.eval_every_steps=0",
+    "--set",
+    "train.checkpoint_every_steps=0",
+    "--set",
+    "train.log_every_steps=72",
+    "--set",
+    "protocol.enabled=false",
+];
