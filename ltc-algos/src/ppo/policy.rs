@@ -32,8 +32,8 @@ impl ActorCritic {
         let net = |hidden: &[usize], out: usize, out_gain: f32, rng: &mut SeedStream| {
             let (act, norm) = (cfg.activation, cfg.normalization);
             let gains = (2f32.sqrt(), out_gain);
-            let net = if norm && !cfg.batch_norm {
-                Network::ltc_without_batch_norm(obs_dim, hidden, out, gains, rng)
+            let net = if norm {
+                Network::ltc_net(obs_dim, hidden, out, cfg.batch_norm, gains, rng)
             } else {
                 Network::new(obs_dim, hidden, out, act, norm, gains.0, gains.1, rng)
             };

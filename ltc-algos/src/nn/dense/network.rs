@@ -33,14 +33,7 @@ impl Network {
         rng: &mut SeedStream,
     ) -> Self {
         if normalization {
-            let layers = super::ltc_layers(input, hidden, output);
-            Network::Ltc(Box::new(DenseNet::new(
-                input,
-                layers,
-                hidden_gain,
-                out_gain,
-                rng,
-            )))
+            Self::ltc_net(input, hidden, output, true, (hidden_gain, out_gain), rng)
         } else {
             let mut sizes = vec![input];
             sizes.extend_from_slice(hidden);
@@ -60,16 +53,17 @@ impl Network {
         matches!(self, Network::Ltc(_))
     }
 
-    /// The normalised network without its BatchNorm1d layers (Linear → ELU blocks, the penultimate L2
-    /// normalisation, a Linear output; [`super::ltc_layers_with`]), weights drawn as [`Self::new`] draws them.
-    pub fn ltc_without_batch_norm(
+    /// The normalised network ([`super::ltc_layers_with`]: with `batch_norm = false` without its BatchNorm1d
+    /// layers), Linear weights orthogonal with gains `(hidden, output)` drawn from `rng` in layer order.
+    pub fn ltc_net(
         input: usize,
         hidden: &[usize],
         output: usize,
+        batch_norm: bool,
         (hidden_gain, out_gain): (f32, f32),
         rng: &mut SeedStream,
     ) -> Self {
-        let layers = super::ltc_layers_with(input, hidden, output, false);
+        let layers = super::ltc_layers_with(input, hidden, output, batch_norm);
         Network::Ltc(Box::new(DenseNet::new(
             input,
             layers,
