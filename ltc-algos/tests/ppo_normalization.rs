@@ -13,7 +13,7 @@ use ltc_envs::EnvConfig;
 fn vec_env(n: usize) -> VecEnv {
     let cfg = EnvConfig::default();
     VecEnv::new(
-        (0..n).map(|i| cfg.build(i, n).expect("env")).collect(),
+        (0..n).map(|i| cfg.build(0, i, n).expect("env")).collect(),
         false,
     )
     .expect("vec env")

@@ -13,7 +13,7 @@ use ltc_envs::EnvConfig;
 fn vec_env(n: usize) -> VecEnv {
     let cfg = EnvConfig::default();
     VecEnv::new(
-        (0..n).map(|i| cfg.build(i, n).expect("env")).collect(),
+        (0..n).map(|i| cfg.build(0, i, n).expect("env")).collect(),
         false,
     )
     .expect("vec env")
@@ -202,7 +202,7 @@ fn failing_env(fail_at: Option<u64>) -> VecEnv {
     let envs = (0..4)
         .map(|i| {
             Box::new(FailAt {
-                inner: cfg.build(i, 4).expect("env"),
+                inner: cfg.build(0, i, 4).expect("env"),
                 steps: 0,
                 fail_at: fail_at.filter(|_| i == 2),
             }) as Box<dyn Env>

@@ -151,10 +151,10 @@ pub fn pendulum(args: &PendulumBenchArgs, algo: PendulumAlgo) -> Result<()> {
         )
         .into());
     }
-    let mut env = make_vec_env(&cfg, cfg.train.num_envs)?;
+    let mut env = make_vec_env(&cfg, 0, cfg.train.num_envs)?;
     let mut agent = ltc_algos::build_agent(&cfg.algo, env.spec(), env.num_envs(), 0)?;
     let mut rec = ltc_core::MemoryRecorder::default();
-    let mut eval_env = make_vec_env(&cfg, 1)?;
+    let mut eval_env = make_vec_env(&cfg, 0, 1)?;
     let settings = ltc_algos::RunSettings {
         total_env_steps: steps,
         eval_every_steps: 0,

@@ -101,7 +101,7 @@ fn time_case(
     pool: &rayon::ThreadPool,
 ) -> Result<(RunState, PhaseTimes, f64)> {
     let n = cfg.train.num_envs;
-    let mut env = make_vec_env(cfg, n)?;
+    let mut env = make_vec_env(cfg, args.seed, n)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), n, args.seed)?;
     let mut state = RunState::default();
     let mut times = PhaseTimes::default();

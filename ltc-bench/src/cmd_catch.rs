@@ -273,7 +273,7 @@ fn bench_task(
     };
     let t0 = Instant::now();
     let envs = (0..args.envs)
-        .map(|i| cfg.build(i, args.envs))
+        .map(|i| cfg.build(args.seed, i, args.envs))
         .collect::<Result<Vec<_>, _>>()?;
     let mut venv = VecEnv::new(envs, args.threads > 1)?;
     venv.reset(args.seed)

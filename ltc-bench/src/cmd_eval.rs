@@ -135,7 +135,10 @@ fn run_config(dir: &Path, args: &EvalArgs) -> Result<ExperimentConfig> {
     if let Some(o) = &args.object {
         sets.push(format!("env.objects.only=[{o:?}]"));
     }
-    Ok(config::load(&dir.join("config.resolved.toml"), &sets)?)
+    Ok(config::load_resolved(
+        &dir.join("config.resolved.toml"),
+        &sets,
+    )?)
 }
 
 fn split_name(s: SplitArg) -> &'static str {
@@ -224,7 +227,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         .build_global();
     ltc_algos::nn::dense::set_matmul_threads(cfg.train.threads);
     let envs = args.envs.unwrap_or(cfg.eval.num_envs).clamp(1, episodes);
-    let mut env = make_vec_env(&cfg, envs)?;
+    let mut env = make_vec_env(&cfg, args.seed, envs)?;
     let mut agent: Box<dyn Agent> = match &args.run_dir {
         Some(dir) => load_run_agent(dir, &cfg, env.spec(), envs, args.seed)?,
         None => Box::new(Reference {
@@ -297,7 +300,9 @@ fn run_protocol(args: &EvalArgs) -> Result<()> {
     }
     cfg.protocol.disturbance |= args.disturbance;
     crate::run::set_threads(cfg.train.threads);
-    let spec = make_vec_env(&cfg, cfg.eval.num_envs)?.spec().clone();
+    let spec = make_vec_env(&cfg, args.seed, cfg.eval.num_envs)?
+        .spec()
+        .clone();
     let mut agent = load_run_agent(dir, &cfg, &spec, cfg.eval.num_envs, args.seed)?;
     let rows = protocol::run(&cfg, &protocol::cells(&cfg), agent.as_mut(), args.seed, dir)?;
     use std::io::Write;

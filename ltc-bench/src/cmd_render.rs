@@ -368,7 +368,7 @@ pub fn run_render(args: &RenderArgs) -> Result<()> {
             task,
             ..cfg.catch.clone()
         };
-        let mut env = build_catch_env(&catch, &cfg.hand, &cfg.objects, 0, 1)?;
+        let mut env = build_catch_env(&catch, &cfg.hand, &cfg.objects, 0, 0, 1)?;
         let mut obs = vec![0.0; env.spec().obs_dim];
         env.reset(Some(0), &mut obs)
             .with_context(|| format!("resetting {}", task.id()))?;

@@ -149,22 +149,36 @@ pub fn missing_keys(table: &toml::Table) -> Vec<&'static str> {
 /// Reads, overrides and validates an experiment file; the keys of [`REQUIRED_KEYS`] must be present (after the
 /// `--set` overrides). Nothing is written.
 pub fn load(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError> {
-    load_table(path, sets, true)
+    load_table(path, sets, true, false)
+}
+
+/// Like [`load`], for a run's `config.resolved.toml`: each key of [`LEGACY_VALUES`] the file lacks takes its legacy
+/// value before `sets` apply, so a run written before a key existed is evaluated or replayed in the env it trained in.
+pub fn load_resolved(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError> {
+    load_table(path, sets, true, true)
 }
 
 /// Like [`load`] but without the presence check: for commands that read only some sections of a file (`bench env
 /// --config`, `describe --config`, `render` read `[env]`), where a file with only an `[env]` table is fine.
 pub fn load_sections(path: &Path, sets: &[String]) -> Result<ExperimentConfig, InputError> {
-    load_table(path, sets, false)
+    load_table(path, sets, false, false)
 }
 
-fn load_table(path: &Path, sets: &[String], require: bool) -> Result<ExperimentConfig, InputError> {
+fn load_table(
+    path: &Path,
+    sets: &[String],
+    require: bool,
+    legacy: bool,
+) -> Result<ExperimentConfig, InputError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
     let mut table: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| InputError::new(&file, format!("not valid TOML: {e}")))?;
+    if legacy {
+        fill_legacy(&mut table);
+    }
     for s in sets {
         apply_set(&mut table, s).map_err(|e| InputError::new(&file, e.to_string()))?;
     }
@@ -272,6 +286,61 @@ pub fn changed_keys(
             (x != y).then(|| format!("{k}: {x} → {y}"))
         })
         .collect()
+}
+
+/// Keys added to the config after runs were made, each with the value (TOML text) that reproduces the behaviour
+/// before the key existed. A run's `config.resolved.toml` written before a key lacks it; parsed as it is, the key
+/// would take its current default, and a run made under the old behaviour would resume under the new one unnoticed.
+/// [`parse_resolved`] fills each listed key the text lacks with this value instead, so resuming such a run under a
+/// new default is refused (the key is listed as changed) and `--set KEY=VALUE` continues it. A key added later
+/// whose default changes behaviour must be listed here.
+pub const LEGACY_VALUES: &[(&str, &str)] = &[
+    // Before it, the object's mass and inertia were drawn uniformly at every reset.
+    ("env.objects.randomization.mass_distribution", "\"uniform\""),
+];
+
+/// Whether `table` (a parsed experiment file) holds the dotted `key`.
+fn holds_key(table: &toml::Table, key: &str) -> bool {
+    let mut cur = table;
+    let mut parts = key.split('.').peekable();
+    while let Some(p) = parts.next() {
+        match (cur.get(p), parts.peek()) {
+            (None, _) => return false,
+            (Some(_), None) => return true,
+            (Some(toml::Value::Table(t)), Some(_)) => cur = t,
+            (Some(_), Some(_)) => return false,
+        }
+    }
+    false
+}
+
+/// Parses a run's `config.resolved.toml` text, each key of [`LEGACY_VALUES`] the text lacks set to its legacy value
+/// (a key under `[env.<table>]` only where the run's env reads that table: `EnvConfig::reads_table`; a Pendulum
+/// run's `[env.objects]` stays at its defaults).
+pub fn parse_resolved(text: &str) -> Result<ExperimentConfig, toml::de::Error> {
+    let mut table: toml::Table = toml::from_str(text)?;
+    fill_legacy(&mut table);
+    toml::Value::Table(table).try_into()
+}
+
+/// Sets each key of [`LEGACY_VALUES`] that `table` (a run's resolved config) lacks to its legacy value, where the
+/// run's env reads the key's table. A table that does not parse as a config is left as it is (its parse reports
+/// the error).
+fn fill_legacy(table: &mut toml::Table) {
+    let Ok(plain) = toml::Value::Table(table.clone()).try_into::<ExperimentConfig>() else {
+        return;
+    };
+    for (key, value) in LEGACY_VALUES {
+        let read = match key.strip_prefix("env.").and_then(|k| k.split('.').next()) {
+            Some(t) => plain.env.reads_table(t),
+            None => true,
+        };
+        if read && !holds_key(table, key) {
+            // Fails only where a table on the key's path is a plain value (no resolved text has one); the key
+            // then keeps its default.
+            let _ = apply_set(table, &format!("{key}={value}"));
+        }
+    }
 }
 
 /// The folder of one run: `<out>/<experiment>/seed_<seed>`.
@@ -413,6 +482,99 @@ mod tests {
         assert!(c[1].starts_with("train.total_env_steps: "), "{c:?}");
         let c = changed_keys(&a, &b, &["train.total_env_steps"]);
         assert_eq!(c.len(), 1, "{c:?}");
+    }
+
+    /// The resolved TOML of a default experiment on env `id`, as a run written before `mass_distribution` has it.
+    fn legacy_resolved(id: &str) -> String {
+        let mut cfg = ExperimentConfig::default();
+        cfg.env.id = id.into();
+        let text = to_toml(&cfg);
+        let old: String = text
+            .lines()
+            .filter(|l| !l.starts_with("mass_distribution ="))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(old, text, "the key was in the text");
+        old
+    }
+
+    #[test]
+    fn a_resolved_config_without_a_later_key_takes_its_legacy_value() {
+        let key = "env.objects.randomization.mass_distribution";
+        let old = parse_resolved(&legacy_resolved("underarm")).expect("parse");
+        let mut now = ExperimentConfig::default();
+        now.env.id = "underarm".into();
+        assert_eq!(
+            changed_keys(&old, &now, &[]),
+            [format!("{key}: \"uniform\" → \"authors\"")]
+        );
+        now.env.objects.randomization.mass_distribution =
+            ltc_envs::objects::MassDistribution::Uniform;
+        assert!(
+            changed_keys(&old, &now, &[]).is_empty(),
+            "--set continues it"
+        );
+        // Present in the text: as written.
+        let text = to_toml(&now);
+        assert!(text.contains("mass_distribution = \"uniform\""), "{text}");
+        assert_eq!(parse_resolved(&text).expect("parse"), now);
+        now.env.objects.randomization.mass_distribution =
+            ltc_envs::objects::MassDistribution::Authors;
+        assert_eq!(parse_resolved(&to_toml(&now)).expect("parse"), now);
+        // A Pendulum run does not read [env.objects]: nothing filled in, it resumes as before.
+        let old = parse_resolved(&legacy_resolved("pendulum")).expect("parse");
+        assert!(changed_keys(&old, &ExperimentConfig::default(), &[]).is_empty());
+    }
+
+    #[test]
+    fn a_run_folders_resolved_config_loads_with_its_legacy_values() {
+        use ltc_envs::objects::MassDistribution;
+        let text = legacy_resolved("underarm")
+            .replace("num_envs = 8\n", "num_envs = 9\n")
+            .replace("num_envs = 4\n", "num_envs = 9\n");
+        let p = write("legacy.resolved.toml", &text);
+        let old = load_resolved(&p, &[]).expect("load");
+        assert_eq!(
+            old.env.objects.randomization.mass_distribution,
+            MassDistribution::Uniform,
+            "eval and replay see the env the run trained in"
+        );
+        let fresh = load(&p, &[]).expect("load");
+        assert_eq!(
+            fresh.env.objects.randomization.mass_distribution,
+            MassDistribution::Authors,
+            "an experiment file takes today's default"
+        );
+        let set = load_resolved(
+            &p,
+            &["env.objects.randomization.mass_distribution=\"authors\"".into()],
+        )
+        .expect("load");
+        assert_eq!(
+            set.env.objects.randomization.mass_distribution,
+            MassDistribution::Authors,
+            "--set still wins"
+        );
+    }
+
+    #[test]
+    fn a_bad_mass_distribution_names_the_key_and_the_values() {
+        let p = write("mass.toml", &format!("{REQUIRED}[algo]\n"));
+        let e = load(
+            &p,
+            &[
+                "env.id=\"underarm\"".into(),
+                "env.objects.randomization.mass_distribution=\"normal\"".into(),
+            ],
+        )
+        .expect_err("unknown value")
+        .to_string();
+        assert!(
+            e.contains("env.objects.randomization.mass_distribution")
+                && e.contains("authors")
+                && e.contains("uniform"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -74,6 +74,10 @@ pub struct BuildInfo {
     pub physics_forks: Vec<String>,
     /// Locked versions of the ltc crates, the forks and the key numeric crates (several versions joined by `, `).
     pub versions: BTreeMap<String, String>,
+    /// Whether the physics was built with rapier's `enhanced-determinism` (the `enhanced-determinism` feature;
+    /// absent in manifests written before it was recorded: `false`, the default build).
+    #[serde(default)]
+    pub physics_enhanced_determinism: bool,
 }
 
 /// The machine a run ran on (detected at run time).
@@ -132,6 +136,7 @@ impl BuildInfo {
                 .map(|(n, v)| format!("{n} {v}"))
                 .collect(),
             versions,
+            physics_enhanced_determinism: ltc_envs::ENHANCED_DETERMINISM,
         }
     }
 }
@@ -153,6 +158,29 @@ impl HostInfo {
             logical_cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
         }
     }
+}
+
+/// What differs between the build and machine that wrote `old` (a checkpoint's manifest) and `new` (this process's)
+/// in ways that change a run's bits: rapier's `enhanced-determinism` and the CPU's vector extensions (the NN engine
+/// dispatches its kernels on them). One `key: old → new` per difference; empty when a resumed run continues the
+/// same numbers. An old manifest that recorded no host (written before hosts were recorded) is not compared on it.
+pub fn bit_changes(old: &Manifest, new: &Manifest) -> Vec<String> {
+    let mut out = Vec::new();
+    if old.build.physics_enhanced_determinism != new.build.physics_enhanced_determinism {
+        out.push(format!(
+            "build.physics_enhanced_determinism: {} → {}",
+            old.build.physics_enhanced_determinism, new.build.physics_enhanced_determinism
+        ));
+    }
+    let (a, b) = (&old.host.vector_extensions, &new.host.vector_extensions);
+    if !a.is_empty() && a != b {
+        out.push(format!(
+            "host.vector_extensions: [{}] → [{}]",
+            a.join(", "),
+            b.join(", ")
+        ));
+    }
+    out
 }
 
 /// The vector extensions of this CPU that matter to the numeric crates' run-time dispatch, in a fixed order.
@@ -269,6 +297,34 @@ mod tests {
             command_line(args.map(String::from)),
             r"ltc-bench run 'my runs/a.toml' --set 'experiment.name=it'\''s'"
         );
+    }
+
+    #[test]
+    fn bit_changes_name_the_physics_build_and_the_vector_extensions() {
+        let old = Manifest::start(0, "ltc-bench run x.toml".into(), 2, 0);
+        let mut new = old.clone();
+        assert!(bit_changes(&old, &new).is_empty());
+        new.build.physics_enhanced_determinism = !old.build.physics_enhanced_determinism;
+        new.host.vector_extensions = vec!["sse4.2".into(), "avx512f".into()];
+        let changes = bit_changes(&old, &new);
+        assert_eq!(changes.len(), 2, "{changes:?}");
+        assert!(changes[0].starts_with("build.physics_enhanced_determinism: "));
+        assert!(changes[1].starts_with("host.vector_extensions: ["));
+        assert!(
+            changes[1].ends_with("→ [sse4.2, avx512f]"),
+            "{}",
+            changes[1]
+        );
+        // A manifest from before hosts were recorded is not compared on the host.
+        let mut older = old.clone();
+        older.host = HostInfo::default();
+        assert!(bit_changes(&older, &old).is_empty());
+        // Nor are the thread count, the command or the revision: they do not change the bits.
+        new = old.clone();
+        new.threads = 1;
+        new.command = "ltc-bench run y.toml".into();
+        new.git_revision = "0".repeat(40);
+        assert!(bit_changes(&old, &new).is_empty());
     }
 
     #[test]

@@ -267,7 +267,7 @@ pub fn run(
     let mut new = Vec::with_capacity(cells.len());
     for cell in cells {
         let (c, envs, episodes) = cell_config(cfg, cell);
-        let mut env = make_vec_env(&c, envs)?;
+        let mut env = make_vec_env(&c, seed, envs)?;
         let e = evaluate(agent, &mut env, episodes, ActMode::Deterministic, seed)?;
         let r = row(cell, &e, seed);
         tracing::info!(split = %r.split, objects = %r.objects, disturbance = r.disturbance,

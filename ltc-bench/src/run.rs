@@ -73,13 +73,14 @@ pub struct RunOptions<'a> {
 }
 
 /// Refuses to resume `dir`'s checkpoint under a config that differs from the one it was written with
-/// (`config.resolved.toml`), listing the keys; `train.total_env_steps` may differ with `allow_budget`.
+/// (`config.resolved.toml`, a key added since at its legacy value: [`config::LEGACY_VALUES`]), listing the keys;
+/// `train.total_env_steps` may differ with `allow_budget`.
 fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
     let p = dir.join("config.resolved.toml");
     let Ok(text) = std::fs::read_to_string(&p) else {
         return Ok(());
     };
-    let old: ExperimentConfig = toml::from_str(&text).map_err(|e| {
+    let old = config::parse_resolved(&text).map_err(|e| {
         InputError::new(
             p.display().to_string(),
             format!("cannot compare it with the config to resume under: {e}"),
@@ -107,15 +108,50 @@ fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> 
     .into())
 }
 
+/// Compares the build and machine of `dir`'s manifest with this process's ([`manifest::bit_changes`]). With
+/// `experiment.deterministic` a difference refuses the resume (exit 2): the continuation could not be bit-identical.
+/// Without it the run continues with a warning naming the difference.
+fn check_same_bits(dir: &Path, cfg: &ExperimentConfig, seed: u64) -> Result<()> {
+    let p = dir.join("manifest.json");
+    let Some(old) = manifest::read(&p) else {
+        return Ok(());
+    };
+    let now = manifest::Manifest::start(seed, String::new(), cfg.train.threads, 0);
+    let changes = manifest::bit_changes(&old, &now);
+    if changes.is_empty() {
+        return Ok(());
+    }
+    if cfg.experiment.deterministic {
+        return Err(InputError::new(
+            p.display().to_string(),
+            format!(
+                "experiment.deterministic = true, but the checkpoint in {} was written by a different build or \
+                 machine: {}. Resume it where it was written (with the same cargo features), or set \
+                 experiment.deterministic = false to continue without bit-identity",
+                dir.display(),
+                changes.join("; ")
+            ),
+        )
+        .into());
+    }
+    tracing::warn!(
+        dir = %dir.display(),
+        changes = %changes.join("; "),
+        "resuming on a different build or machine: the continuation is not bit-identical to an uninterrupted run"
+    );
+    Ok(())
+}
+
 /// The folder of a run that holds its final policy.
 pub const POLICY_DIR: &str = "policy";
 
-/// Builds `count` environments from the config.
-pub fn make_vec_env(cfg: &ExperimentConfig, count: usize) -> Result<VecEnv> {
+/// Builds `count` environments from the config for the run seeded with `run_seed` (a catch env's per-env object
+/// mass derives from it, `env.objects.randomization.mass_distribution`).
+pub fn make_vec_env(cfg: &ExperimentConfig, run_seed: u64, count: usize) -> Result<VecEnv> {
     let envs = (0..count)
         .map(|i| {
             cfg.env
-                .build(i, count)
+                .build(run_seed, i, count)
                 .map_err(|e| InputError::new("config", e.to_string()))
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -149,10 +185,11 @@ pub fn run_one(
         recover_checkpoint(&ckpt)?;
         if ckpt.is_dir() {
             check_same_config(&dir, cfg, opts.allow_budget_change)?;
+            check_same_bits(&dir, cfg, seed)?;
         }
     }
-    let mut env = make_vec_env(cfg, cfg.train.num_envs)?;
-    let mut eval_env = make_vec_env(cfg, cfg.eval.num_envs)?;
+    let mut env = make_vec_env(cfg, seed, cfg.train.num_envs)?;
+    let mut eval_env = make_vec_env(cfg, seed, cfg.eval.num_envs)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), env.num_envs(), seed)
         .map_err(|e| InputError::new("config", e.to_string()))?;
     let metrics = dir.join("metrics.csv");

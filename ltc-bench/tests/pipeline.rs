@@ -233,3 +233,51 @@ fn a_run_killed_with_sigkill_and_resumed_ends_identical_to_an_uninterrupted_one(
         "same rows, no duplicates, no gaps, same numbers"
     );
 }
+
+/// Rewrites the vector extensions in `dir`'s manifest, as if the checkpoint had been written on another CPU.
+fn pretend_other_cpu(dir: &Path) {
+    let p = dir.join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&p).expect("manifest")).expect("json");
+    m["host"]["vector_extensions"] = serde_json::json!(["sse4.2", "avx512f"]);
+    std::fs::write(&p, serde_json::to_vec(&m).expect("json")).expect("write manifest");
+}
+
+#[test]
+fn resuming_on_another_cpu_is_refused_when_deterministic_and_warned_otherwise() {
+    let out = tmp("other-cpu");
+    let det = [
+        "experiment.deterministic=true",
+        "train.total_env_steps=1024",
+    ];
+    let o = run_config("configs/smoke.toml", &out, &det);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let dir = out.join("smoke/seed_0");
+    pretend_other_cpu(&dir);
+    let metrics = std::fs::read(dir.join("metrics.csv")).expect("metrics");
+    let longer = [
+        "--set",
+        "experiment.deterministic=true",
+        "--allow-budget-change",
+    ];
+    let o = run_with_flags("configs/smoke.toml", &out, &longer);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let msg = text(&o);
+    assert!(
+        msg.contains("host.vector_extensions") && msg.contains("avx512f"),
+        "{msg}"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("metrics.csv")).expect("metrics"),
+        metrics,
+        "nothing written"
+    );
+
+    let out = tmp("other-cpu-warn");
+    let o = run_config("configs/smoke.toml", &out, &["train.total_env_steps=1024"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    pretend_other_cpu(&out.join("smoke/seed_0"));
+    let o = run_with_flags("configs/smoke.toml", &out, &["--allow-budget-change"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("not bit-identical"), "{}", text(&o));
+}

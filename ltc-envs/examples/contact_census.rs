@@ -43,6 +43,7 @@ fn main() {
             &cfg,
             &HandConfig::default(),
             &ObjectsConfig::default(),
+            0,
             index,
             count,
         )

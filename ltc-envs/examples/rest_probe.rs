@@ -32,6 +32,7 @@ fn main() {
                     &cfg,
                     &HandConfig::default(),
                     &ObjectsConfig::default(),
+                    0,
                     index,
                     20,
                 )

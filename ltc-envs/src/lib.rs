@@ -7,5 +7,9 @@ pub mod objects;
 pub mod pendulum;
 mod registry;
 
+/// Whether this build's physics uses rapier's `enhanced-determinism` feature (IEEE-strict maths: the same bits on
+/// every machine, slower). Enable it with the `enhanced-determinism` feature of this crate or of `ltc-bench`.
+pub const ENHANCED_DETERMINISM: bool = cfg!(feature = "enhanced-determinism");
+
 pub use pendulum::{Pendulum, PendulumConfig};
 pub use registry::{EnvConfig, EnvEntry, env_entries};

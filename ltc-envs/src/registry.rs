@@ -95,9 +95,16 @@ impl EnvConfig {
         }
     }
 
-    /// Builds environment number `index` of a vector of `count` (the index lets multi-object tasks assign an
-    /// object per environment; a catch vector must cover every selected object, [`EnvConfig::check_vector_size`]).
-    pub fn build(&self, index: usize, count: usize) -> Result<Box<dyn Env>, ConfigError> {
+    /// Builds environment number `index` of a vector of `count` in the run seeded with `run_seed` (the index lets
+    /// multi-object tasks assign an object per environment; a catch vector must cover every selected object,
+    /// [`EnvConfig::check_vector_size`]; a catch env's per-env object mass comes from `run_seed`, `index` and
+    /// `count`, `objects.randomization.mass_distribution`). Episodes are seeded apart, by `Env::reset`.
+    pub fn build(
+        &self,
+        run_seed: u64,
+        index: usize,
+        count: usize,
+    ) -> Result<Box<dyn Env>, ConfigError> {
         self.validate()?;
         self.check_vector_size("the number of envs (train.num_envs / eval.num_envs)", count)?;
         match self.id.as_str() {
@@ -107,6 +114,7 @@ impl EnvConfig {
                     &self.catch_config(id),
                     &self.hand,
                     &self.objects,
+                    run_seed,
                     index,
                     count,
                 )
@@ -119,33 +127,46 @@ impl EnvConfig {
 }
 
 impl EnvConfig {
-    /// Refuses a table the selected environment does not read, set to other than its defaults (a key that would be
-    /// parsed and ignored): `[env.pendulum]` for a catch task, `[env.catch]`, `[env.hand]` or `[env.objects]` for
-    /// Pendulum. A resolved config lists every table, the unused ones at their defaults.
-    fn check_unused_tables(&self) -> Result<(), ConfigError> {
-        let unused = if self.id == "pendulum" {
-            [
-                ("env.catch", self.catch != CatchConfig::default()),
-                ("env.hand", self.hand != HandConfig::default()),
-                ("env.objects", self.objects != ObjectsConfig::default()),
-            ]
-            .into_iter()
-            .find(|t| t.1)
+    /// Whether the selected environment reads the table `[env.<table>]` (`pendulum`, `catch`, `hand`, `objects`):
+    /// Pendulum reads only `pendulum`, a catch task all but `pendulum`; an unknown id counts as reading every
+    /// table (it is refused as unknown instead).
+    pub fn reads_table(&self, table: &str) -> bool {
+        if self.id == "pendulum" {
+            table == "pendulum"
         } else if Task::from_id(&self.id).is_some() {
-            (self.pendulum != PendulumConfig::default()).then_some(("env.pendulum", true))
+            table != "pendulum"
         } else {
-            None
-        };
-        match unused {
+            true
+        }
+    }
+
+    /// Refuses a table the selected environment does not read ([`EnvConfig::reads_table`]), set to other than its
+    /// defaults (a key that would be parsed and ignored): `[env.pendulum]` for a catch task, `[env.catch]`,
+    /// `[env.hand]` or `[env.objects]` for Pendulum. A resolved config lists every table, the unused ones at their
+    /// defaults.
+    fn check_unused_tables(&self) -> Result<(), ConfigError> {
+        let set = [
+            ("catch", self.catch != CatchConfig::default()),
+            ("hand", self.hand != HandConfig::default()),
+            ("objects", self.objects != ObjectsConfig::default()),
+            ("pendulum", self.pendulum != PendulumConfig::default()),
+        ];
+        match set
+            .iter()
+            .find(|(t, differs)| *differs && !self.reads_table(t))
+        {
             None => Ok(()),
-            Some((table, _)) => Err(ConfigError::new(
-                table,
-                format!(
-                    "is set, but env.id = \"{}\" does not read it; remove [{table}] or choose an environment \
-                     that uses it",
-                    self.id
-                ),
-            )),
+            Some((t, _)) => {
+                let table = format!("env.{t}");
+                Err(ConfigError::new(
+                    &table,
+                    format!(
+                        "is set, but env.id = \"{}\" does not read it; remove [{table}] or choose an environment \
+                         that uses it",
+                        self.id
+                    ),
+                ))
+            }
         }
     }
 
@@ -212,7 +233,7 @@ mod tests {
         assert_eq!(e.key, "train.num_envs");
         assert!(e.message.contains("at least 9"), "{e}");
         assert!(
-            cfg.build(0, 8).is_err(),
+            cfg.build(0, 0, 8).is_err(),
             "build refuses a vector that drops an object"
         );
         cfg.objects.envs_per_object = 32;

@@ -1,6 +1,6 @@
 //! The catch env through the `Env` interface: `check_env` on every task, no NaN and no panic under random actions,
-//! same seed → identical trajectories (instances, `VecEnv` sequential vs parallel), truncation at the horizon, and
-//! the registry.
+//! same seed → identical trajectories (instances, `VecEnv` sequential vs parallel), truncation at the horizon, the
+//! registry, and the object mass per env (`authors`) or per reset (`uniform`).
 //!
 //! The random-action soak runs `LTC_CATCH_SOAK_STEPS` steps per task (default 2,500, so the suite stays short in a
 //! debug build; CI runs it with 20000; the 1M-step benchmark soak is `LTC_CATCH_SOAK_STEPS=1000000 cargo test
@@ -16,7 +16,7 @@ use ltc_envs::catch::{
     ACT_DIM, CatchConfig, CatchEnv, CatchError, CatchResult, OBS_DIM, Task, build_catch_env,
 };
 use ltc_envs::hand::HandConfig;
-use ltc_envs::objects::ObjectsConfig;
+use ltc_envs::objects::{MassDistribution, ObjectsConfig, RandomizationConfig, env_mass_inertia};
 use rand::RngExt;
 use rapier3d::math::{Rotation, Vector};
 
@@ -25,6 +25,7 @@ fn env_cfg(cfg: &CatchConfig, index: usize) -> CatchEnv {
         cfg,
         &HandConfig::default(),
         &ObjectsConfig::default(),
+        0,
         index,
         9,
     )
@@ -323,7 +324,7 @@ fn vec_env(parallel: bool) -> VecEnv {
         id: "underarm".into(),
         ..EnvConfig::default()
     };
-    let envs = (0..9).map(|i| cfg.build(i, 9).expect("build")).collect();
+    let envs = (0..9).map(|i| cfg.build(0, i, 9).expect("build")).collect();
     VecEnv::new(envs, parallel).expect("vec env")
 }
 
@@ -397,7 +398,7 @@ fn the_registry_builds_every_task_and_the_422_ablation() {
             id: task.id().into(),
             ..EnvConfig::default()
         };
-        let e = cfg.build(3, 9).expect("build");
+        let e = cfg.build(0, 3, 9).expect("build");
         assert_eq!(e.spec().obs_dim, 424);
     }
     let mut cfg = EnvConfig {
@@ -406,7 +407,7 @@ fn the_registry_builds_every_task_and_the_422_ablation() {
     };
     cfg.catch.shape_feature = false;
     cfg.objects.only = vec!["apple".into()];
-    let mut e = cfg.build(0, 1).expect("build");
+    let mut e = cfg.build(0, 0, 1).expect("build");
     assert_eq!(e.spec().obs_dim, 422);
     assert!(check_env(e.as_mut(), 0, 1).is_ok());
     // Envs of one vector get the selected objects in contiguous blocks.
@@ -415,4 +416,71 @@ fn the_registry_builds_every_task_and_the_422_ablation() {
         .collect();
     let objects = ObjectsConfig::default();
     assert_eq!(names, objects.selected_names());
+}
+
+/// Env `index` of `count` of Underarm in the run seeded with `run_seed`, its mass chosen by `dist`.
+fn mass_env(dist: MassDistribution, run_seed: u64, index: usize, count: usize) -> CatchEnv {
+    let objects = ObjectsConfig {
+        randomization: RandomizationConfig {
+            mass_distribution: dist,
+            ..RandomizationConfig::default()
+        },
+        ..ObjectsConfig::default()
+    };
+    let cfg = CatchConfig::for_task(Task::Underarm);
+    build_catch_env(
+        &cfg,
+        &HandConfig::default(),
+        &objects,
+        run_seed,
+        index,
+        count,
+    )
+    .expect("build catch env")
+}
+
+/// The object's mass as its rapier body holds it after a reset with `seed` and one zero-action step.
+fn body_mass(e: &mut CatchEnv, seed: u64) -> f32 {
+    let mut obs = vec![0.0; OBS_DIM];
+    e.reset(Some(seed), &mut obs).expect("reset");
+    e.step(&[0.0; ACT_DIM], &mut obs).expect("step");
+    e.world().bodies[e.object_body()].mass()
+}
+
+#[test]
+fn authors_masses_are_fixed_per_env_by_the_run_seed_and_uniform_ones_change_per_reset() {
+    let masses = |run_seed: u64| -> Vec<[f32; 3]> {
+        (0..3)
+            .map(|i| {
+                let mut e = mass_env(MassDistribution::Authors, run_seed, i, 9);
+                let m = [11, 12, 13].map(|s| body_mass(&mut e, s));
+                let want = env_mass_inertia(&RandomizationConfig::default(), run_seed, i, 9)
+                    .expect("authors")
+                    .mass;
+                assert!(
+                    (m[0] - want).abs() < 1e-6,
+                    "env {i}: body {m:?}, drawn {want}"
+                );
+                m
+            })
+            .collect()
+    };
+    let a = masses(5);
+    for m in &a {
+        assert!(m.iter().all(|x| x == &m[0]), "fixed across resets: {m:?}");
+        assert!((0.01..=0.1).contains(&m[0]), "in range: {m:?}");
+    }
+    assert!(
+        a[0][0] != a[1][0] || a[1][0] != a[2][0],
+        "envs differ: {a:?}"
+    );
+    assert_eq!(a, masses(5), "same run seed, same masses");
+    assert_ne!(a, masses(6), "another run seed, other masses");
+    let mut u = mass_env(MassDistribution::Uniform, 5, 0, 9);
+    let m = [11, 12, 13].map(|s| body_mass(&mut u, s));
+    assert!(
+        m[0] != m[1] && m[1] != m[2],
+        "uniform: drawn per reset {m:?}"
+    );
+    assert!(m.iter().all(|x| (0.01..=0.1).contains(x)), "{m:?}");
 }

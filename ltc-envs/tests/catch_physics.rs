@@ -18,6 +18,7 @@ fn env_with(task: Task, substeps: usize, iterations: usize) -> CatchEnv {
         &HandConfig::default(),
         &ObjectsConfig::default(),
         0,
+        0,
         9,
     )
     .expect("build")

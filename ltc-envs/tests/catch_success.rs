@@ -47,9 +47,15 @@ fn episode_return(
 /// One zero-action episode of `task` (apple, seed 0): object positions until the episode ends, the step a reset
 /// rule fired, the env's own return, and the thrower palm pose at every step of the full horizon.
 fn zero_action_episode(cfg: &CatchConfig) -> (Vec<Vector>, Option<usize>, f64, Vec<Pose>, Pose) {
-    let mut e: CatchEnv =
-        build_catch_env(cfg, &HandConfig::default(), &ObjectsConfig::default(), 0, 9)
-            .expect("build");
+    let mut e: CatchEnv = build_catch_env(
+        cfg,
+        &HandConfig::default(),
+        &ObjectsConfig::default(),
+        0,
+        0,
+        9,
+    )
+    .expect("build");
     let mut obs = vec![0.0; 424];
     e.try_reset(Some(0), &mut obs).expect("reset");
     let palm = e.palm_bodies()[0];

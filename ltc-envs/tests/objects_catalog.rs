@@ -161,7 +161,7 @@ fn randomized_masses_stay_in_range_and_repeat_by_seed() {
     let draw = |seed: u64| {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         (0..2000)
-            .map(|_| sample_randomization(&cfg, &mut rng))
+            .map(|_| sample_randomization(&cfg, None, &mut rng))
             .collect::<Vec<_>>()
     };
     let a = draw(7);

@@ -212,7 +212,7 @@ fn randomized_light_and_heavy_instances_settle() {
     for name in ["poker", "banana", "mug", "bowl", "scissors"] {
         let o = cat.get(name).expect(name);
         for _ in 0..3 {
-            let p = sample_randomization(&fixed, &mut rng);
+            let p = sample_randomization(&fixed, None, &mut rng);
             let t = drop_on_palm(o, &p);
             check(
                 &format!("{name} (mass {:.3} kg, scale {:.3})", p.mass, p.scale),

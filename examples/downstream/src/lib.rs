@@ -9,12 +9,13 @@ use ltc_envs::catch::{CatchConfig, Task, build_catch_env};
 use ltc_envs::hand::HandConfig;
 use ltc_envs::objects::ObjectsConfig;
 
-/// Builds the catch env of `task` (env 0 of 1, defaults everywhere).
+/// Builds the catch env of `task` (env 0 of 1, run seed 0, defaults everywhere).
 pub fn catch_env(task: Task) -> Box<dyn Env> {
     let env = build_catch_env(
         &CatchConfig::for_task(task),
         &HandConfig::default(),
         &ObjectsConfig::default(),
+        0,
         0,
         1,
     )

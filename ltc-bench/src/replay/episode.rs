@@ -32,7 +32,7 @@ pub fn setup(
     if !run.is_dir() {
         return Err(InputError::new(run.display().to_string(), "no such run folder").into());
     }
-    let mut cfg = config::load(&run.join("config.resolved.toml"), &[])?;
+    let mut cfg = config::load_resolved(&run.join("config.resolved.toml"), &[])?;
     let Some(run_task) = Task::from_id(&cfg.env.id) else {
         return Err(InputError::new(
             run.display().to_string(),
@@ -81,14 +81,14 @@ pub fn setup(
     Ok(Setup { cfg, task, object })
 }
 
-/// The one env of `setup` (env 0 of 1).
-pub fn build_env(setup: &Setup) -> Result<CatchEnv> {
+/// The one env of `setup` (env 0 of 1 of the run seeded with `seed`).
+pub fn build_env(setup: &Setup, seed: u64) -> Result<CatchEnv> {
     let env = &setup.cfg.env;
     let catch = CatchConfig {
         task: setup.task,
         ..env.catch.clone()
     };
-    build_catch_env(&catch, &env.hand, &env.objects, 0, 1).context("building the env")
+    build_catch_env(&catch, &env.hand, &env.objects, seed, 0, 1).context("building the env")
 }
 
 /// The run's agent for one env of `spec`, with its final policy (`<run>/policy/`) loaded.

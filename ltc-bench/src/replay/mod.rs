@@ -124,7 +124,7 @@ pub fn run_replay(args: &ReplayArgs) -> Result<()> {
         args.split,
         args.object.as_deref(),
     )?;
-    let mut env = episode::build_env(&setup)?;
+    let mut env = episode::build_env(&setup, args.seed)?;
     let mut agent = episode::load_agent(&args.run_dir, &setup.cfg, env.spec(), args.seed)?;
     let moments = episode::record(&mut env, agent.as_mut(), args.seed, args.max_steps)?;
     let mut mesher = Mesher::default();

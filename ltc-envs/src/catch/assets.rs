@@ -4,7 +4,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::hand::{HandConfig, HandModel};
-use crate::objects::{ObjectCatalog, ObjectsConfig};
+use crate::objects::{ObjectCatalog, ObjectsConfig, env_mass_inertia};
 
 use super::config::CatchConfig;
 use super::env::CatchEnv;
@@ -67,17 +67,21 @@ pub fn object_for_env(
         })
 }
 
-/// Builds env `index` of `count` for `cfg`: shared hand model and catalog, object by [`object_for_env`], initial
-/// seed `index` (reseed with `Env::reset(Some(seed))`).
+/// Builds env `index` of `count` for `cfg` in the run seeded with `run_seed`: shared hand model and catalog, object
+/// by [`object_for_env`], the authors' fixed mass and inertia of the env from `run_seed`, `index` and `count`
+/// ([`env_mass_inertia`], `objects.randomization.mass_distribution = "authors"`), initial seed `index` (reseed
+/// with `Env::reset(Some(seed))`).
 pub fn build_catch_env(
     cfg: &CatchConfig,
     hand: &HandConfig,
     objects: &ObjectsConfig,
+    run_seed: u64,
     index: usize,
     count: usize,
 ) -> CatchResult<CatchEnv> {
     let (model, catalog) = shared_assets(hand, objects)?;
     let k = object_for_env(&catalog, objects, index, count)?;
     let object = &catalog.objects()[k];
-    CatchEnv::new(cfg, &model, hand, object, objects, index as u64)
+    let fixed = env_mass_inertia(&objects.randomization, run_seed, index, count);
+    CatchEnv::new(cfg, &model, hand, object, objects, fixed, index as u64)
 }

@@ -25,7 +25,9 @@ use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
 use super::sense::{hand_obs, palm_body};
 use super::task::TaskParams;
 use crate::hand::{BaseMode, Hand, HandConfig, HandModel, NUM_JOINTS, RapierSets};
-use crate::objects::{CatalogObject, ObjectParams, ObjectsConfig, sample_randomization};
+use crate::objects::{
+    CatalogObject, MassDistribution, MassInertia, ObjectParams, ObjectsConfig, sample_randomization,
+};
 
 /// Collision groups: hand `i` is in group `i` and collides with everything but itself (no self-contacts); the
 /// object (group 2) and the ground (group 3) collide with everything.
@@ -45,6 +47,8 @@ struct ObjectSlot {
     colliders: Vec<ColliderHandle>,
     source: CatalogObject,
     objects: ObjectsConfig,
+    /// The env's fixed mass and inertia (`mass_distribution = "authors"`); `None`: drawn at every reset.
+    fixed: Option<MassInertia>,
     params: ObjectParams,
 }
 
@@ -115,20 +119,30 @@ pub struct CatchEnv {
 
 impl CatchEnv {
     /// Builds the world for `cfg.task` with hands from `model` (configured by `hand_cfg`; its base must be free,
-    /// its `solver` is ignored in favour of `cfg.physics`) and the object `object` randomized by `objects`. The env
-    /// is reset with `seed`.
+    /// its `solver` is ignored in favour of `cfg.physics`) and the object `object` randomized by `objects`, with
+    /// the env's fixed mass and inertia `fixed` (`objects::env_mass_inertia`: given exactly when
+    /// `mass_distribution = "authors"`). The env is reset with `seed`.
     pub fn new(
         cfg: &CatchConfig,
         model: &HandModel,
         hand_cfg: &HandConfig,
         object: &CatalogObject,
         objects: &ObjectsConfig,
+        fixed: Option<MassInertia>,
         seed: u64,
     ) -> CatchResult<Self> {
         cfg.validate()?;
         if hand_cfg.base != BaseMode::Free {
             return Err(CatchError::Input(
                 "env.hand.base must be `free` for the catch tasks".into(),
+            ));
+        }
+        let authors = objects.randomization.mass_distribution == MassDistribution::Authors;
+        if fixed.is_some() != authors {
+            return Err(CatchError::Input(
+                "objects.randomization.mass_distribution = \"authors\" needs the env's fixed mass and inertia \
+                 (objects::env_mass_inertia), \"uniform\" none"
+                    .into(),
             ));
         }
         let params = cfg.resolved();
@@ -176,6 +190,7 @@ impl CatchEnv {
             colliders: Vec::new(),
             source: object.clone(),
             objects: objects.clone(),
+            fixed,
             params: nominal,
         };
         let reward = cfg.reward_params();
@@ -252,7 +267,8 @@ impl CatchEnv {
         &self.object.source
     }
 
-    /// The object parameters drawn at the last reset.
+    /// The object parameters of the last reset (mass and inertia fixed for the env with
+    /// `mass_distribution = "authors"`).
     pub fn object_params(&self) -> &ObjectParams {
         &self.object.params
     }
@@ -458,7 +474,11 @@ impl CatchEnv {
         if let Some(snap) = &self.snapshot {
             snap.restore(&mut self.world, &mut self.object.colliders);
         }
-        let r = sample_randomization(&self.object.objects.randomization, &mut self.rng);
+        let r = sample_randomization(
+            &self.object.objects.randomization,
+            self.object.fixed,
+            &mut self.rng,
+        );
         let (u0, u1): (f32, f32) = (
             self.rng.random_range(-1.0..=1.0),
             self.rng.random_range(-1.0..=1.0),

@@ -65,7 +65,26 @@ pub enum InertiaMode {
     Shape,
 }
 
-/// `[objects.randomization]`: per-env, per-reset physical randomization (ranges are inclusive, sampled uniformly).
+/// How the object's mass and principal moments of inertia are chosen (bidexhands-facts §7.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MassDistribution {
+    /// The authors' `Obj_attribute` (§7.5): drawn once per env and fixed for the whole run. Env `j` of a vector of
+    /// `n` draws `g_j ~ N(0, 1)` for each of mass, Ixx, Iyy and Izz from the stream `"object_mass"`, `j` of the run
+    /// seed (not the reset seed, so a resumed run keeps its masses), and gets
+    /// `((g_j / max_k |g_k|) + 1)/2·(hi − lo) + lo` of that quantity's range, `max_k` over the `n` envs of its
+    /// vector. The mass is rounded to 3 decimals (1 g) as the authors do; the moments are not rounded (our choice:
+    /// 3 decimals would zero `[5e-5, 2e-4]` kg·m²). With one env `g / max|g| = ±1`: an endpoint of each range, as
+    /// the authors' formula gives. Every vector (training, evaluation, each protocol row) draws its own.
+    #[default]
+    Authors,
+    /// Drawn anew at every reset, uniformly in `mass` and in `principal_inertia` per axis, from the env's reset
+    /// stream (the behaviour before this key existed; runs whose resolved config lacks it resume with it).
+    Uniform,
+}
+
+/// `[objects.randomization]`: per-env physical randomization (ranges are inclusive; mass and inertia as
+/// `mass_distribution` says, the rest drawn uniformly at every reset).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RandomizationConfig {
@@ -74,6 +93,10 @@ pub struct RandomizationConfig {
     /// Range of each principal moment of inertia in kg·m², drawn independently per axis with zero products of
     /// inertia (the authors' scheme, §7.5): `[5e-5, 2e-4]`.
     pub principal_inertia: [f32; 2],
+    /// How mass and inertia are chosen in their ranges (bidexhands-facts §7.5): `authors` (default, the authors'
+    /// `Obj_attribute`: once per env from the run seed, a normal draw mapped by the vector's largest `|g|`, fixed
+    /// for the run) or `uniform` (the default before this key: uniformly at every reset).
+    pub mass_distribution: MassDistribution,
     /// `authors` (default): inertias from `principal_inertia`; `shape`: the shape's own inertia at the drawn mass.
     pub inertia_mode: InertiaMode,
     /// Friction coefficient before scaling. 1.0 is assumed to be IsaacGym's default shape friction (the URDFs'
@@ -94,6 +117,7 @@ impl Default for RandomizationConfig {
         Self {
             mass: [0.01, 0.1],
             principal_inertia: [5e-5, 2e-4],
+            mass_distribution: MassDistribution::Authors,
             inertia_mode: InertiaMode::Authors,
             base_friction: 1.0,
             friction_scale: [0.7, 1.3],
@@ -542,6 +566,24 @@ mod tests {
             .expect_err("unknown")
             .to_string();
         assert!(e.contains("enable"), "{e}");
+    }
+
+    #[test]
+    fn mass_distribution_defaults_to_authors_and_lists_its_values() {
+        assert_eq!(
+            RandomizationConfig::default().mass_distribution,
+            MassDistribution::Authors
+        );
+        let c: ObjectsConfig =
+            toml::from_str("[randomization]\nmass_distribution = \"uniform\"").expect("parse");
+        assert_eq!(c.randomization.mass_distribution, MassDistribution::Uniform);
+        let e = toml::from_str::<ObjectsConfig>("[randomization]\nmass_distribution = \"normal\"")
+            .expect_err("unknown value")
+            .to_string();
+        assert!(
+            e.contains("normal") && e.contains("authors") && e.contains("uniform"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //!   extents, [`ShapeClass`], 2-D feature; [`ObjectCatalog::assign_objects`] for META training.
 //! - [`CatalogObject::colliders`] + [`ObjectsConfig::body_builder`] — one rapier collider per convex piece on one
 //!   damped body (not a compound collider: see [`CatalogObject::colliders`] for the rapier 0.36.1 defect).
-//! - [`sample_randomization`] / [`sample_disturbance`] — per-env draws from a passed-in seeded generator.
+//! - [`sample_randomization`] / [`sample_disturbance`] — per-reset draws from a passed-in seeded generator;
+//!   [`env_mass_inertia`] — the authors' mass and inertia, fixed per env from the run seed.
 //! - [`ShapeEncoder`] / [`GeometricDescriptor`], [`Pca`], [`kmeans`] — the shape-feature pipeline as pure functions.
 
 mod catalog;
@@ -22,8 +23,8 @@ mod table;
 
 pub use catalog::{CatalogObject, NOMINAL_DENSITY, ObjectCatalog, assign_blocks};
 pub use config::{
-    DisturbanceConfig, InertiaMode, ObjectSource, ObjectsConfig, RandomizationConfig,
-    SplitSelection,
+    DisturbanceConfig, InertiaMode, MassDistribution, ObjectSource, ObjectsConfig,
+    RandomizationConfig, SplitSelection,
 };
 pub use embedded::embedded_pieces;
 pub use error::{ObjectError, ObjectResult};
@@ -36,6 +37,7 @@ pub use geometry::{SurfaceMesh, hulls, shape_from_hulls, surface_of_hulls, trian
 pub use mesh::{UrdfInfo, load_model_pieces, models_root, parse_obj_pieces, read_urdf};
 pub use pca::{Pca, kmeans, symmetric_eigen};
 pub use randomization::{
-    ObjectParams, ObservationDisturbance, sample_disturbance, sample_randomization,
+    MassInertia, ObjectParams, ObservationDisturbance, authors_map, authors_mass_inertia,
+    env_mass_inertia, sample_disturbance, sample_randomization,
 };
 pub use table::{OBJECT_SPECS, ObjectSpec, Split, find_spec, known_names};

@@ -14,12 +14,12 @@ use crate::catch::{
     write_observation,
 };
 use crate::hand::HandConfig;
-use crate::objects::{DisturbanceConfig, ObjectsConfig, ObservationDisturbance};
+use crate::objects::{DisturbanceConfig, ObjectsConfig, ObservationDisturbance, env_mass_inertia};
 
 const STEPS: usize = 300;
 const EPS: f32 = 1e-5;
 
-/// Env `index` of `task` (seed `index`, like `build_catch_env`) with `[objects.disturbance] = dist`.
+/// Env `index` of 9 of `task` (run seed 0, reset seed `index`, like `build_catch_env`) with `[objects.disturbance] = dist`.
 fn env(task: Task, index: usize, dist: DisturbanceConfig) -> CatchEnv {
     let hand = HandConfig::default();
     let (model, catalog) = shared_assets(&hand, &ObjectsConfig::default()).expect("assets");
@@ -29,7 +29,8 @@ fn env(task: Task, index: usize, dist: DisturbanceConfig) -> CatchEnv {
     };
     let object = &catalog.objects()[catalog.selected()[index % 9]];
     let cfg = CatchConfig::for_task(task);
-    CatchEnv::new(&cfg, &model, &hand, object, &objects, index as u64).expect("catch env")
+    let fixed = env_mass_inertia(&objects.randomization, 0, index, 9);
+    CatchEnv::new(&cfg, &model, &hand, object, &objects, fixed, index as u64).expect("catch env")
 }
 
 fn on() -> DisturbanceConfig {
