@@ -169,7 +169,7 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
         s.push_str("\n## Not finished\n\n");
         for r in open {
             s.push_str(&format!(
-                "- `{}`: {} at {} env steps\n",
+                "- `{}`: {}, at {} env steps\n",
                 r.run, r.status, r.env_steps
             ));
         }

@@ -20,9 +20,11 @@ pub struct RunRow {
     pub variant: String,
     /// The run's seed.
     pub seed: u64,
-    /// Env steps when the manifest was last written (a run still going: where its invocation started).
+    /// Env steps: a finished run's total; an unfinished one's latest checkpoint (`checkpoint/runner.json`), or
+    /// where its invocation started when it has none.
     pub env_steps: u64,
-    /// `finished` (final evaluation written), `running` or `failed` (the manifest's error).
+    /// `finished` (final evaluation written), `failed` (the manifest's error) or `unfinished` (still running, or
+    /// stopped: the folder cannot tell which; its checkpoint continues it).
     pub status: String,
     /// Final evaluation return mean, when finished.
     pub final_eval_return_mean: Option<f64>,
@@ -51,6 +53,13 @@ fn env_id(dir: &Path) -> Result<String> {
         .to_owned())
 }
 
+/// The env steps of `run`'s latest checkpoint (`checkpoint/runner.json`), if it has a readable one.
+fn checkpoint_steps(run: &Path) -> Option<u64> {
+    let bytes = std::fs::read(run.join("checkpoint").join("runner.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
+    v.get("env_steps")?.as_u64()
+}
+
 fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading {}", dir.display()))?
@@ -71,7 +80,12 @@ fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
                 } else if m.error.is_some() {
                     "failed"
                 } else {
-                    "running"
+                    "unfinished"
+                };
+                let env_steps = if finished {
+                    m.env_steps
+                } else {
+                    m.env_steps.max(checkpoint_steps(&p).unwrap_or(0))
                 };
                 rows.push(RunRow {
                     run: rel(root, &p),
@@ -83,7 +97,7 @@ fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
                         .unwrap_or("")
                         .to_owned(),
                     seed,
-                    env_steps: m.env_steps,
+                    env_steps,
                     status: status.into(),
                     final_eval_return_mean: m.final_eval_return_mean,
                     final_eval_return_std: m.final_eval_return_std,
@@ -147,4 +161,44 @@ pub fn write(root: &Path) -> Result<Vec<RunRow>> {
     }
     write_atomic(&root.join("summary.csv"), text.as_bytes())?;
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unfinished_run_counts_its_latest_checkpoints_steps() {
+        let root = std::env::temp_dir().join(format!("ltc-summary-{}", std::process::id()));
+        let run = root.join("exp").join("seed_3");
+        std::fs::create_dir_all(run.join("checkpoint")).expect("mkdir");
+        std::fs::write(
+            run.join("config.resolved.toml"),
+            "[env]\nid = \"underarm\"\n",
+        )
+        .expect("config");
+        let m = manifest::Manifest::start(3, "ltc-bench run x.toml".into(), 1, 0);
+        manifest::write(&run.join("manifest.json"), &m).expect("manifest");
+        let rows = collect(&root).expect("collect");
+        assert_eq!(rows.len(), 1);
+        assert_eq!(
+            (rows[0].status.as_str(), rows[0].env_steps),
+            ("unfinished", 0)
+        );
+        std::fs::write(
+            run.join("checkpoint").join("runner.json"),
+            r#"{"env_steps": 5001984, "episodes": 7}"#,
+        )
+        .expect("runner");
+        let rows = collect(&root).expect("collect");
+        assert_eq!(
+            rows[0].env_steps, 5_001_984,
+            "the checkpoint, not the manifest's start"
+        );
+        assert_eq!(
+            (rows[0].task.as_str(), rows[0].variant.as_str()),
+            ("underarm", "exp")
+        );
+        std::fs::remove_dir_all(&root).ok();
+    }
 }
