@@ -44,10 +44,18 @@ pub fn paper() -> PaperTables {
         .expect("data/paper_tables.toml parses (tested)")
 }
 
+/// The paper's algorithm name for a variant folder on `task`: lower case, without the `catch_<task>_` prefix of
+/// the experiment files' names (`catch_underarm_trpo` → `trpo`; a grid's `trpo` stays `trpo`).
+pub fn paper_algo(task: &str, variant: &str) -> String {
+    let v = variant.to_ascii_lowercase();
+    v.strip_prefix(&format!("catch_{task}_"))
+        .map_or(v.clone(), str::to_owned)
+}
+
 impl PaperTables {
     /// The paper's META success (training objects) for `variant` on `task`: the comparison table, else Table 3.
     pub fn train_success(&self, task: &str, variant: &str) -> Option<f64> {
-        let v = variant.to_ascii_lowercase();
+        let v = paper_algo(task, variant);
         self.comparison
             .get("train")
             .and_then(|t| t.get(task))
@@ -246,6 +254,13 @@ mod tests {
         assert_eq!(p.train_success("under2overarm", "sac"), Some(68.82));
         assert_eq!(p.train_success("abreastin45", "ltc"), Some(68.77));
         assert_eq!(p.train_success("underarm", "ablation_a"), None);
+        assert_eq!(
+            p.train_success("underarm", "catch_underarm_trpo"),
+            p.train_success("underarm", "trpo"),
+            "an experiment file's name"
+        );
+        assert!(p.train_success("underarm", "trpo").is_some());
+        assert_eq!(p.train_success("overarm", "catch_underarm_trpo"), None);
         assert_eq!(p.comparison["test"]["underarm"]["trpo"], 4.425);
         assert_eq!(p.generalization["overarm"]["scissors"], 56.83);
         assert_eq!(p.disturbance["underarm"]["disturbed"], 83.65);

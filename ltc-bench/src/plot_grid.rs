@@ -177,6 +177,13 @@ fn grid_shape(n: usize) -> (usize, usize) {
     (n.div_ceil(cols), cols)
 }
 
+/// The font size (at most `max`, at least 10) at which `text` fits in `width` pixels, taking a glyph as 0.55 of
+/// the size wide on average (sans-serif).
+fn title_size(text: &str, width: u32, max: u32) -> u32 {
+    let fit = (f64::from(width) * 0.95 / (0.55 * text.chars().count().max(1) as f64)) as u32;
+    fit.clamp(10, max)
+}
+
 fn curves(panels: &[(String, Vec<Band>)], title: &str, axis: Axis, out: &Path) -> Result<()> {
     ensure_font();
     let (nr, nc) = grid_shape(panels.len());
@@ -184,10 +191,9 @@ fn curves(panels: &[(String, Vec<Band>)], title: &str, axis: Axis, out: &Path) -
         let root =
             BitMapBackend::new(tmp, (520 * nc as u32, 60 + 400 * nr as u32)).into_drawing_area();
         root.fill(&WHITE)?;
-        let root = root.titled(
-            &format!("{title}: evaluation return (mean ± std over seeds)"),
-            ("sans-serif", 24),
-        )?;
+        let heading = format!("{title}: evaluation return (mean ± std over seeds)");
+        let size = title_size(&heading, 520 * nc as u32, 24);
+        let root = root.titled(&heading, ("sans-serif", size))?;
         for (area, (task, lines)) in root.split_evenly((nr, nc)).iter().zip(panels) {
             let pts = lines.iter().flat_map(|l| &l.points);
             let x_min: f64 = match axis {
@@ -294,14 +300,12 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
     }
     let (nt, nv) = (tasks.len().max(1), variants.len().max(1));
     ltc_core::write_atomic_with(out, |tmp| -> Result<()> {
-        let root = BitMapBackend::new(tmp, ((160 * nt * nv).clamp(600, 2400) as u32, 520))
-            .into_drawing_area();
+        let width = (160 * nt * nv).clamp(600, 2400) as u32;
+        let root = BitMapBackend::new(tmp, (width, 520)).into_drawing_area();
         root.fill(&WHITE)?;
+        let heading = format!("{title}: final success rate (%), mean ± std over seeds");
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{title}: final success rate (%), mean ± std over seeds"),
-                ("sans-serif", 20),
-            )
+            .caption(&heading, ("sans-serif", title_size(&heading, width, 20)))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -358,6 +362,17 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_title_gets_a_smaller_font_and_a_short_one_keeps_its_size() {
+        let short = "x: evaluation return";
+        assert_eq!(title_size(short, 520, 24), 24);
+        let long = "catch_baselines: evaluation return (mean ± std over seeds)";
+        let size = title_size(long, 520, 24);
+        assert!(size < 24, "{size}");
+        assert!(0.55 * f64::from(size) * long.chars().count() as f64 <= 520.0);
+        assert_eq!(title_size(&"y".repeat(1000), 520, 24), 10, "never below 10");
+    }
 
     #[test]
     fn steps_read_at_a_glance() {

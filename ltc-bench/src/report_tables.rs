@@ -74,7 +74,7 @@ fn comparison_values(
             variants
                 .iter()
                 .filter_map(|v| {
-                    r.get(&v.to_ascii_lowercase())
+                    r.get(&crate::cmd_report::paper_algo(task, v))
                         .map(|x| format!("{v} {x:.2}"))
                 })
                 .collect()
