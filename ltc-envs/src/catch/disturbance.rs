@@ -8,6 +8,10 @@
 //!   components `U(-20°, 20°)`; object linear and angular velocity `× (1 + U(-0.2, 0.2))` per axis, drawn apart.
 //!   The object-to-goal rotation of the observation is computed from the noisy orientations. Physics, reset rules
 //!   and reward read the true state.
+//! - The hand-drift reset rules keep their nominal references (the authors' code hard-codes them, e.g. Overarm's
+//!   thrower root within 0.1 m of (0, 0, 0.5), bidexhands-facts §7.3), so a disturbed hand starts part of the way
+//!   into its drift budget: up to 2.5 cm for the root rules, more for Abreast's palm rule (the ±5° turn about the
+//!   actor origin also moves the palm). The paper does not say how its disturbed runs treated this; ours is a choice.
 //!
 //! Draws come from the env's own stream `ltc_core::rng_for(seed, "disturbance", 0)` (`seed`: the env's reset seed,
 //! already distinct per env), reseeded with the env's stream and continued across episodes like it. Disabled, the
