@@ -5,6 +5,8 @@
 //! The final evaluation runs after the budget is spent (after the last update and any steps that followed it) and
 //! is the last row of the metrics, marked `eval_final`. An error (an env's, the agent's) stops the run at once:
 //! rows already recorded and the last periodic checkpoint stay as they were, nothing is written after it.
+//! Rows due before the run's first update (an off-policy warm-up longer than the log interval) are written when
+//! that update has run, with blank update statistics.
 
 mod eval;
 mod metrics;
@@ -342,19 +344,31 @@ pub fn train(
         times: PhaseTimes::default(),
     };
     env.reset(derive_seed(seed, "train", state.env_steps))?;
+    let mut warmup: Vec<WarmupRow> = Vec::new();
     while state.env_steps < settings.total_env_steps {
-        collect_rollout(
-            agent,
-            env,
-            &mut state,
-            settings.total_env_steps,
-            &mut clock.times,
-        )?;
+        // Before the run's first update, stop collecting at each row boundary: a warm-up (an off-policy agent's
+        // learning_starts) longer than the log interval still gets its rows.
+        let stop = if state.updates == 0 && settings.log_every_steps > 0 {
+            (clock.last_row_step + settings.log_every_steps).min(settings.total_env_steps)
+        } else {
+            settings.total_env_steps
+        };
+        collect_rollout(agent, env, &mut state, stop, &mut clock.times)?;
         if !agent.ready() {
-            break;
+            if state.env_steps >= settings.total_env_steps {
+                break;
+            }
+            warmup.push(WarmupRow {
+                state: state.clone(),
+                wall: clock.wall(&state),
+                sps: clock.steps_per_s(&state),
+            });
+            clock.last_row_step = state.env_steps;
+            continue;
         }
         agent.set_progress(state.env_steps, settings.total_env_steps);
         timed_update(agent, &mut state, &mut clock.times)?;
+        record_warmup(&mut warmup, &state.last_stats, &mut hooks)?;
         if state.env_steps < settings.total_env_steps {
             let prev = clock.last_update_step;
             after_update(
@@ -367,8 +381,31 @@ pub fn train(
             }
         }
     }
+    record_warmup(&mut warmup, &state.last_stats, &mut hooks)?;
     clock.times.loop_s = seconds_since(clock.start);
     finish(agent, eval_env, settings, seed, state, &clock, &mut hooks)
+}
+
+/// A metrics row due before the run's first update, kept until the update statistics' names are known (every row
+/// of `metrics.csv` has the same columns).
+struct WarmupRow {
+    state: RunState,
+    wall: f64,
+    sps: f64,
+}
+
+/// Records the kept warm-up rows with blank update statistics (the columns of `stats`), then forgets them.
+fn record_warmup(
+    rows: &mut Vec<WarmupRow>,
+    stats: &[(String, f64)],
+    hooks: &mut RunHooks<'_>,
+) -> CoreResult<()> {
+    let blank: Vec<(String, f64)> = stats.iter().map(|(k, _)| (k.clone(), f64::NAN)).collect();
+    for r in rows.drain(..) {
+        let row = metrics_row(&r.state, r.wall, r.sps, None, false, &blank);
+        hooks.recorder.record(&row)?;
+    }
+    Ok(())
 }
 
 /// The final evaluation, its metrics row and the final checkpoint (with the evaluation, so starting the finished

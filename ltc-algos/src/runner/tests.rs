@@ -154,9 +154,19 @@ fn run(
     fail_at: Option<u64>,
     ckpt: &Path,
 ) -> (CoreResult<TrainOutcome>, Vec<Record>, Vec<u64>) {
+    run_with_rollout(s, fail_at, ckpt, 3)
+}
+
+/// [`run`] with an update every `num_steps` vector steps (2 envs: `2 · num_steps` env steps).
+fn run_with_rollout(
+    s: &RunSettings,
+    fail_at: Option<u64>,
+    ckpt: &Path,
+    num_steps: usize,
+) -> (CoreResult<TrainOutcome>, Vec<Record>, Vec<u64>) {
     let saves = Arc::new(Mutex::new(Vec::new()));
     let mut agent = Counting {
-        num_steps: 3,
+        num_steps,
         stored: 0,
         updates: 0,
         saves: Arc::clone(&saves),
@@ -362,4 +372,41 @@ fn quotas_split_the_episodes_evenly() {
     let q: Vec<usize> = (0..4).map(|i| episode_quota(10, 4, i)).collect();
     assert_eq!(q, [3, 3, 2, 2]);
     assert_eq!((0..3).map(|i| episode_quota(2, 3, i)).sum::<usize>(), 2);
+}
+
+#[test]
+fn rows_due_before_the_first_update_are_written_with_blank_update_statistics() {
+    let dir = temp("warmup");
+    // The first update comes after 20 env steps (a warm-up, as an off-policy agent's); a row is due every 4.
+    let mut s = settings(46, 0, 0);
+    s.log_every_steps = 4;
+    let (out, rows, _) = run_with_rollout(&s, None, &dir, 10);
+    out.expect("train");
+    let steps: Vec<Value> = rows.iter().map(|r| col(r, "step")).collect();
+    assert_eq!(
+        steps,
+        [4, 8, 12, 16, 20, 40, 46].map(Value::Int),
+        "four warm-up rows, one per update, the final one"
+    );
+    let updates: Vec<Value> = rows.iter().map(|r| col(r, "updates")).collect();
+    assert_eq!(
+        updates,
+        [
+            Value::Empty,
+            Value::Empty,
+            Value::Empty,
+            Value::Empty,
+            Value::Float(1.0),
+            Value::Float(2.0),
+            Value::Float(2.0)
+        ]
+    );
+    let header: Vec<&String> = rows[0].iter().map(|(k, _)| k).collect();
+    assert!(
+        rows.iter()
+            .all(|r| r.iter().map(|(k, _)| k).eq(header.iter().copied())),
+        "one header for every row"
+    );
+    // Episodes of 3 steps on 2 envs: by step 12 (6 vector steps) each env finished 2.
+    assert_eq!(col(&rows[2], "episodes"), Value::Int(4));
 }
