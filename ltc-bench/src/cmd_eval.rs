@@ -300,7 +300,11 @@ fn run_protocol(args: &EvalArgs) -> Result<()> {
     }
     cfg.protocol.disturbance |= args.disturbance;
     crate::run::set_threads(cfg.train.threads);
-    let spec = make_vec_env(&cfg, args.seed, cfg.eval.num_envs)?
+    // One env of the eval vector gives the spec; the protocol builds its own vectors.
+    let spec = cfg
+        .env
+        .build(args.seed, 0, cfg.eval.num_envs)
+        .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?
         .spec()
         .clone();
     let mut agent = load_run_agent(dir, &cfg, &spec, cfg.eval.num_envs, args.seed)?;
