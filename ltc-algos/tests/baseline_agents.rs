@@ -189,6 +189,20 @@ fn warm_up_is_uniform_then_the_policy_acts_within_bounds() {
 }
 
 #[test]
+fn sac_and_ddpg_warm_up_until_their_replay_holds_learning_starts() {
+    for cfg in [sac(16), ddpg(16)] {
+        let mut env = vec_env(1);
+        let mut agent = build_agent(&cfg, env.spec(), 1, 0).expect("agent");
+        env.reset(0).expect("reset");
+        assert!(agent.warming_up(), "{}: empty replay", cfg.name);
+        drive(agent.as_mut(), &mut env, 99);
+        assert!(agent.warming_up(), "{}: 99 of 100", cfg.name);
+        drive(agent.as_mut(), &mut env, 1);
+        assert!(!agent.warming_up(), "{}: 100 stored", cfg.name);
+    }
+}
+
+#[test]
 fn a_replay_buffer_that_does_not_fit_is_rejected_naming_the_key() {
     let (mut s, mut d) = (sac(16), ddpg(16));
     s.sac.buffer_size = usize::MAX / 1024;

@@ -50,6 +50,13 @@ pub trait Agent: Send {
     /// Whether enough data is stored for [`Agent::update`].
     fn ready(&self) -> bool;
 
+    /// Whether the agent is in a warm-up: collecting before its updates may begin (an off-policy agent's replay
+    /// below `learning_starts`). The runner writes metrics rows at the log interval during it. The default (an
+    /// on-policy agent, whose every rollout ends in an update) is `false`.
+    fn warming_up(&self) -> bool {
+        false
+    }
+
     /// Where the run stands in its budget: `env_steps` of `total_env_steps` so far. The runner calls it before every
     /// update, so schedules (LTC's Lyapunov coefficient k, warm-ups) follow the budget. The default ignores it.
     fn set_progress(&mut self, _env_steps: u64, _total_env_steps: u64) {}

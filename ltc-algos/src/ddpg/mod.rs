@@ -247,6 +247,10 @@ impl Agent for DdpgAgent {
             && self.since_update >= self.cfg.train_freq
     }
 
+    fn warming_up(&self) -> bool {
+        self.replay.len() < self.cfg.learning_starts
+    }
+
     fn update(&mut self) -> CoreResult<UpdateStats> {
         self.since_update = 0;
         let mut sums = [0.0f64; 3];

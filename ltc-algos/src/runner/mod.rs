@@ -5,8 +5,8 @@
 //! The final evaluation runs after the budget is spent (after the last update and any steps that followed it) and
 //! is the last row of the metrics, marked `eval_final`. An error (an env's, the agent's) stops the run at once:
 //! rows already recorded and the last periodic checkpoint stay as they were, nothing is written after it.
-//! Rows due before the run's first update (an off-policy warm-up longer than the log interval) are written when
-//! that update has run, with blank update statistics.
+//! Rows due during an agent's warm-up ([`Agent::warming_up`]: an off-policy replay below `learning_starts`) are
+//! written when the next update has run, with blank update statistics.
 
 mod eval;
 mod metrics;
@@ -346,9 +346,9 @@ pub fn train(
     env.reset(derive_seed(seed, "train", state.env_steps))?;
     let mut warmup: Vec<WarmupRow> = Vec::new();
     while state.env_steps < settings.total_env_steps {
-        // Before the run's first update, stop collecting at each row boundary: a warm-up (an off-policy agent's
-        // learning_starts) longer than the log interval still gets its rows.
-        let stop = if state.updates == 0 && settings.log_every_steps > 0 {
+        // During a warm-up (an off-policy agent's learning_starts), stop collecting at each row boundary, so a
+        // warm-up longer than the log interval still gets its rows.
+        let stop = if agent.warming_up() && settings.log_every_steps > 0 {
             (clock.last_row_step + settings.log_every_steps).min(settings.total_env_steps)
         } else {
             settings.total_env_steps
@@ -386,8 +386,8 @@ pub fn train(
     finish(agent, eval_env, settings, seed, state, &clock, &mut hooks)
 }
 
-/// A metrics row due before the run's first update, kept until the update statistics' names are known (every row
-/// of `metrics.csv` has the same columns).
+/// A metrics row due during a warm-up, kept until the next update has run: the update statistics' names are known
+/// then (every row of `metrics.csv` has the same columns).
 struct WarmupRow {
     state: RunState,
     wall: f64,

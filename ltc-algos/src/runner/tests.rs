@@ -83,6 +83,8 @@ impl Env for Scripted {
 /// save.
 struct Counting {
     num_steps: usize,
+    /// Report the first rollout as a warm-up.
+    warmup: bool,
     stored: usize,
     updates: u64,
     saves: Arc<Mutex<Vec<u64>>>,
@@ -101,6 +103,9 @@ impl Agent for Counting {
     }
     fn ready(&self) -> bool {
         self.stored >= self.num_steps
+    }
+    fn warming_up(&self) -> bool {
+        self.warmup && self.updates == 0
     }
     fn update(&mut self) -> CoreResult<UpdateStats> {
         self.stored = 0;
@@ -154,19 +159,22 @@ fn run(
     fail_at: Option<u64>,
     ckpt: &Path,
 ) -> (CoreResult<TrainOutcome>, Vec<Record>, Vec<u64>) {
-    run_with_rollout(s, fail_at, ckpt, 3)
+    run_with_rollout(s, fail_at, ckpt, 3, false)
 }
 
-/// [`run`] with an update every `num_steps` vector steps (2 envs: `2 · num_steps` env steps).
+/// [`run`] with an update every `num_steps` vector steps (2 envs: `2 · num_steps` env steps), the first rollout a
+/// warm-up when `warmup`.
 fn run_with_rollout(
     s: &RunSettings,
     fail_at: Option<u64>,
     ckpt: &Path,
     num_steps: usize,
+    warmup: bool,
 ) -> (CoreResult<TrainOutcome>, Vec<Record>, Vec<u64>) {
     let saves = Arc::new(Mutex::new(Vec::new()));
     let mut agent = Counting {
         num_steps,
+        warmup,
         stored: 0,
         updates: 0,
         saves: Arc::clone(&saves),
@@ -312,6 +320,7 @@ fn evaluation_counts_a_fixed_number_of_episodes_per_env() {
     .expect("envs");
     let mut agent = Counting {
         num_steps: 1,
+        warmup: false,
         stored: 0,
         updates: 2,
         saves: Arc::default(),
@@ -356,6 +365,7 @@ fn an_env_that_never_ends_its_episodes_fails_the_evaluation() {
     let mut env = VecEnv::new(vec![Box::new(Endless(spec)) as Box<dyn Env>], false).expect("env");
     let mut agent = Counting {
         num_steps: 1,
+        warmup: false,
         stored: 0,
         updates: 0,
         saves: Arc::default(),
@@ -380,7 +390,7 @@ fn rows_due_before_the_first_update_are_written_with_blank_update_statistics() {
     // The first update comes after 20 env steps (a warm-up, as an off-policy agent's); a row is due every 4.
     let mut s = settings(46, 0, 0);
     s.log_every_steps = 4;
-    let (out, rows, _) = run_with_rollout(&s, None, &dir, 10);
+    let (out, rows, _) = run_with_rollout(&s, None, &dir, 10, true);
     out.expect("train");
     let steps: Vec<Value> = rows.iter().map(|r| col(r, "step")).collect();
     assert_eq!(
@@ -409,4 +419,9 @@ fn rows_due_before_the_first_update_are_written_with_blank_update_statistics() {
     );
     // Episodes of 3 steps on 2 envs: by step 12 (6 vector steps) each env finished 2.
     assert_eq!(col(&rows[2], "episodes"), Value::Int(4));
+    // An on-policy agent's first rollout is no warm-up: its rows follow updates only.
+    let (out, rows, _) = run_with_rollout(&s, None, &temp("no-warmup"), 10, false);
+    out.expect("train");
+    let steps: Vec<Value> = rows.iter().map(|r| col(r, "step")).collect();
+    assert_eq!(steps, [20, 40, 46].map(Value::Int));
 }

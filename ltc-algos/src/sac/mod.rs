@@ -179,6 +179,10 @@ impl Agent for SacAgent {
             && self.since_update >= self.cfg.train_freq
     }
 
+    fn warming_up(&self) -> bool {
+        self.replay.len() < self.cfg.learning_starts
+    }
+
     fn update(&mut self) -> CoreResult<UpdateStats> {
         self.since_update = 0;
         update::sac_update(self)
