@@ -324,15 +324,16 @@ pub fn parse_resolved(text: &str) -> Result<ExperimentConfig, toml::de::Error> {
 }
 
 /// Sets each key of [`LEGACY_VALUES`] that `table` (a run's resolved config) lacks to its legacy value, where the
-/// run's env reads the key's table. A table that does not parse as a config is left as it is (its parse reports
-/// the error).
+/// run's env (`env.id`, else the default) reads the key's table.
 fn fill_legacy(table: &mut toml::Table) {
-    let Ok(plain) = toml::Value::Table(table.clone()).try_into::<ExperimentConfig>() else {
-        return;
-    };
+    let id = table
+        .get("env")
+        .and_then(|e| e.get("id"))
+        .and_then(toml::Value::as_str)
+        .map_or_else(|| EnvConfig::default().id, str::to_owned);
     for (key, value) in LEGACY_VALUES {
         let read = match key.strip_prefix("env.").and_then(|k| k.split('.').next()) {
-            Some(t) => plain.env.reads_table(t),
+            Some(t) => EnvConfig::id_reads_table(&id, t),
             None => true,
         };
         if read && !holds_key(table, key) {

@@ -160,19 +160,21 @@ impl HostInfo {
     }
 }
 
-/// What differs between the build and machine that wrote `old` (a checkpoint's manifest) and `new` (this process's)
-/// in ways that change a run's bits: rapier's `enhanced-determinism` and the CPU's vector extensions (the NN engine
-/// dispatches its kernels on them). One `key: old → new` per difference; empty when a resumed run continues the
-/// same numbers. An old manifest that recorded no host (written before hosts were recorded) is not compared on it.
-pub fn bit_changes(old: &Manifest, new: &Manifest) -> Vec<String> {
+/// What differs between the build and machine that wrote a checkpoint (`old`, from its manifest) and this
+/// process's (`new`) in ways that change a run's bits: rapier's `enhanced-determinism` and the CPU's vector
+/// extensions (the NN engine dispatches its kernels on them). One `key: old → new` per difference; empty when a
+/// resumed run continues the same numbers. An old manifest that recorded no host (written before hosts were
+/// recorded) is not compared on it.
+pub fn bit_changes(old: (&BuildInfo, &HostInfo), new: (&BuildInfo, &HostInfo)) -> Vec<String> {
     let mut out = Vec::new();
-    if old.build.physics_enhanced_determinism != new.build.physics_enhanced_determinism {
-        out.push(format!(
-            "build.physics_enhanced_determinism: {} → {}",
-            old.build.physics_enhanced_determinism, new.build.physics_enhanced_determinism
-        ));
+    let (x, y) = (
+        old.0.physics_enhanced_determinism,
+        new.0.physics_enhanced_determinism,
+    );
+    if x != y {
+        out.push(format!("build.physics_enhanced_determinism: {x} → {y}"));
     }
-    let (a, b) = (&old.host.vector_extensions, &new.host.vector_extensions);
+    let (a, b) = (&old.1.vector_extensions, &new.1.vector_extensions);
     if !a.is_empty() && a != b {
         out.push(format!(
             "host.vector_extensions: [{}] → [{}]",
@@ -301,12 +303,14 @@ mod tests {
 
     #[test]
     fn bit_changes_name_the_physics_build_and_the_vector_extensions() {
+        let bits =
+            |a: &Manifest, b: &Manifest| bit_changes((&a.build, &a.host), (&b.build, &b.host));
         let old = Manifest::start(0, "ltc-bench run x.toml".into(), 2, 0);
         let mut new = old.clone();
-        assert!(bit_changes(&old, &new).is_empty());
+        assert!(bits(&old, &new).is_empty());
         new.build.physics_enhanced_determinism = !old.build.physics_enhanced_determinism;
         new.host.vector_extensions = vec!["sse4.2".into(), "avx512f".into()];
-        let changes = bit_changes(&old, &new);
+        let changes = bits(&old, &new);
         assert_eq!(changes.len(), 2, "{changes:?}");
         assert!(changes[0].starts_with("build.physics_enhanced_determinism: "));
         assert!(changes[1].starts_with("host.vector_extensions: ["));
@@ -318,13 +322,13 @@ mod tests {
         // A manifest from before hosts were recorded is not compared on the host.
         let mut older = old.clone();
         older.host = HostInfo::default();
-        assert!(bit_changes(&older, &old).is_empty());
+        assert!(bits(&older, &old).is_empty());
         // Nor are the thread count, the command or the revision: they do not change the bits.
         new = old.clone();
         new.threads = 1;
         new.command = "ltc-bench run y.toml".into();
         new.git_revision = "0".repeat(40);
-        assert!(bit_changes(&old, &new).is_empty());
+        assert!(bits(&old, &new).is_empty());
     }
 
     #[test]

@@ -111,13 +111,18 @@ fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> 
 /// Compares the build and machine of `dir`'s manifest with this process's ([`manifest::bit_changes`]). With
 /// `experiment.deterministic` a difference refuses the resume (exit 2): the continuation could not be bit-identical.
 /// Without it the run continues with a warning naming the difference.
-fn check_same_bits(dir: &Path, cfg: &ExperimentConfig, seed: u64) -> Result<()> {
+fn check_same_bits(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
     let p = dir.join("manifest.json");
     let Some(old) = manifest::read(&p) else {
         return Ok(());
     };
-    let now = manifest::Manifest::start(seed, String::new(), cfg.train.threads, 0);
-    let changes = manifest::bit_changes(&old, &now);
+    let changes = manifest::bit_changes(
+        (&old.build, &old.host),
+        (
+            &manifest::BuildInfo::embedded(),
+            &manifest::HostInfo::detect(),
+        ),
+    );
     if changes.is_empty() {
         return Ok(());
     }
@@ -185,7 +190,7 @@ pub fn run_one(
         recover_checkpoint(&ckpt)?;
         if ckpt.is_dir() {
             check_same_config(&dir, cfg, opts.allow_budget_change)?;
-            check_same_bits(&dir, cfg, seed)?;
+            check_same_bits(&dir, cfg)?;
         }
     }
     let mut env = make_vec_env(cfg, seed, cfg.train.num_envs)?;

@@ -53,11 +53,12 @@ fn env_id(dir: &Path) -> Result<String> {
         .to_owned())
 }
 
-/// The env steps of `run`'s latest checkpoint (`checkpoint/runner.json`), if it has a readable one.
-fn checkpoint_steps(run: &Path) -> Option<u64> {
-    let bytes = std::fs::read(run.join("checkpoint").join("runner.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
-    v.get("env_steps")?.as_u64()
+/// The env steps of `run`'s latest checkpoint (`checkpoint/`), if it has one.
+fn checkpoint_steps(run: &Path) -> Result<Option<u64>> {
+    let dir = run.join("checkpoint");
+    let state = ltc_algos::load_run_state(&dir)
+        .with_context(|| format!("reading the checkpoint in {}", dir.display()))?;
+    Ok(state.map(|s| s.env_steps))
 }
 
 fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
@@ -85,7 +86,7 @@ fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
                 let env_steps = if finished {
                     m.env_steps
                 } else {
-                    m.env_steps.max(checkpoint_steps(&p).unwrap_or(0))
+                    m.env_steps.max(checkpoint_steps(&p)?.unwrap_or(0))
                 };
                 rows.push(RunRow {
                     run: rel(root, &p),
@@ -185,9 +186,13 @@ mod tests {
             (rows[0].status.as_str(), rows[0].env_steps),
             ("unfinished", 0)
         );
+        let state = ltc_algos::RunState {
+            env_steps: 5_001_984,
+            ..Default::default()
+        };
         std::fs::write(
             run.join("checkpoint").join("runner.json"),
-            r#"{"env_steps": 5001984, "episodes": 7}"#,
+            serde_json::to_vec(&state).expect("json"),
         )
         .expect("runner");
         let rows = collect(&root).expect("collect");

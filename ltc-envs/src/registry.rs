@@ -131,9 +131,14 @@ impl EnvConfig {
     /// Pendulum reads only `pendulum`, a catch task all but `pendulum`; an unknown id counts as reading every
     /// table (it is refused as unknown instead).
     pub fn reads_table(&self, table: &str) -> bool {
-        if self.id == "pendulum" {
+        Self::id_reads_table(&self.id, table)
+    }
+
+    /// [`EnvConfig::reads_table`] for the environment `id`.
+    pub fn id_reads_table(id: &str, table: &str) -> bool {
+        if id == "pendulum" {
             table == "pendulum"
-        } else if Task::from_id(&self.id).is_some() {
+        } else if Task::from_id(id).is_some() {
             table != "pendulum"
         } else {
             true

@@ -400,6 +400,9 @@ fn record_warmup(
     stats: &[(String, f64)],
     hooks: &mut RunHooks<'_>,
 ) -> CoreResult<()> {
+    if rows.is_empty() {
+        return Ok(());
+    }
     let blank: Vec<(String, f64)> = stats.iter().map(|(k, _)| (k.clone(), f64::NAN)).collect();
     for r in rows.drain(..) {
         let row = metrics_row(&r.state, r.wall, r.sps, None, false, &blank);
