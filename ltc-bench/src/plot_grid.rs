@@ -64,6 +64,11 @@ type EvalPoint = (u64, f64, f64);
 
 /// `(step, eval_return_mean, wall_s)` of every evaluation row, and the last `wall_s`.
 fn read_eval(path: &Path) -> Result<(Vec<EvalPoint>, f64)> {
+    // A run that has not written its first row yet (just started, here or in another `--jobs` process) has a
+    // manifest but no metrics.csv: no points. Any other read error is one.
+    if !path.exists() {
+        return Ok((Vec::new(), 0.0));
+    }
     let mut rd =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     let h = rd.headers()?.clone();
@@ -362,6 +367,20 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_run_without_metrics_yet_has_no_points_and_a_broken_file_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("ltc-plot-grid-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let (pts, wall) = read_eval(&dir.join("metrics.csv")).expect("absent: no rows yet");
+        assert!(pts.is_empty() && wall == 0.0);
+        std::fs::write(dir.join("bad.csv"), "step,eval_return_mean\n1,2,3\n").expect("write");
+        assert!(
+            read_eval(&dir.join("bad.csv")).is_err(),
+            "a malformed file is reported"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn a_long_title_gets_a_smaller_font_and_a_short_one_keeps_its_size() {
