@@ -104,7 +104,7 @@ fn hybrid_with_gae_weight_one_is_exactly_ppo() {
         rows.into_iter()
             .map(|r| {
                 r.into_iter()
-                    .filter(|(k, _)| !k.starts_with("lyapunov_"))
+                    .filter(|(k, _)| !k.starts_with("lyapunov_") && !k.starts_with("adv_"))
                     .collect()
             })
             .collect()
@@ -127,6 +127,36 @@ fn lyapunov_critic_trains_and_k_follows_the_budget() {
     // With A_L in the mix the run differs from PPO's.
     let ppo = run(&algo("ppo", "gae", [0.8, 0.1, 0.1]), 1, 1024);
     assert_ne!(column(&ppo, "policy_loss"), column(&rows, "policy_loss"));
+    // Every row reports the parts' spreads, and the mix is not A_GAE's ranking exactly.
+    let spread = column(&rows, "adv_lyapunov_std");
+    assert_eq!(spread.len(), rows.len());
+    assert!(
+        spread.iter().all(|s| s.is_finite() && *s > 0.0),
+        "{spread:?}"
+    );
+    let corr = column(&rows, "adv_mix_gae_corr");
+    assert!(corr.iter().all(|c| (-1.0..1.0).contains(c)), "{corr:?}");
+}
+
+#[test]
+fn gae_std_part_scale_changes_the_run_and_is_rejected_when_unknown() {
+    let raw = algo("ltc", "hybrid", [0.8, 0.1, 0.1]);
+    let mut scaled = raw.clone();
+    scaled.ltc.part_scale = ltc_algos::ltc::PartScale::GaeStd;
+    let (a, b) = (run(&raw, 1, 512), run(&scaled, 1, 512));
+    assert_ne!(column(&a, "policy_loss"), column(&b, "policy_loss"));
+    // The raw statistics do not depend on the scaling, only the mix does (first update: the same rollout).
+    assert_eq!(column(&a, "adv_gae_std")[0], column(&b, "adv_gae_std")[0]);
+    assert_ne!(
+        column(&a, "adv_mix_gae_corr")[0],
+        column(&b, "adv_mix_gae_corr")[0]
+    );
+    let err = serde_json::from_str::<ltc_algos::ltc::LtcConfig>(r#"{"part_scale": "gae"}"#)
+        .expect_err("unknown");
+    assert!(
+        err.to_string().contains("raw") && err.to_string().contains("gae_std"),
+        "{err}"
+    );
 }
 
 #[test]

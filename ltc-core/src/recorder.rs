@@ -51,7 +51,8 @@ impl Recorder for MemoryRecorder {
 }
 
 /// A CSV file with a fixed header. Every row rewrites the file atomically (metric files are small), so an
-/// interrupted run never leaves a torn file.
+/// interrupted run never leaves a torn file. A row may add columns after the header's last (a resumed run whose
+/// binary records more statistics); the earlier rows get blanks in them. Any other change of columns is an error.
 #[derive(Debug)]
 pub struct CsvRecorder {
     path: PathBuf,
@@ -133,6 +134,14 @@ impl Recorder for CsvRecorder {
         let names: Vec<String> = row.iter().map(|(k, _)| k.clone()).collect();
         if self.header.is_empty() {
             self.header = names;
+        } else if names.len() > self.header.len() && names.starts_with(&self.header) {
+            // A resumed file meets a newer binary that records more statistics: the new columns go at the end
+            // and the earlier rows hold blanks there (not measured), as a warm-up row's update columns do.
+            self.header = names;
+            let width = self.header.len();
+            self.lines
+                .iter_mut()
+                .for_each(|l| l.resize(width, String::new()));
         } else if self.header != names {
             return Err(CoreError::Columns {
                 path: self.path.clone(),
@@ -177,6 +186,20 @@ mod tests {
         assert!(text.ends_with("30,9,\n"));
         let bad = vec![("other".to_string(), Value::Int(1))];
         assert!(r2.record(&bad).is_err());
+        // New columns at the end: the earlier rows get blanks, the header grows.
+        let mut wider = row(40, 1.5);
+        wider.push(("new".into(), Value::Float(2.0)));
+        r2.record(&wider).expect("a column added at the end");
+        let text = std::fs::read_to_string(&p).expect("read");
+        assert_eq!(text.lines().next(), Some("step,x,e,new"));
+        assert_eq!(text.lines().nth(3), Some("30,9,,"));
+        assert!(text.ends_with("40,1.5,,2\n"));
+        // Dropping it again, or a column inserted before the end, is an error.
+        assert!(r2.record(&row(50, 1.0)).is_err());
+        let mut inserted = row(50, 1.0);
+        inserted.insert(1, ("mid".into(), Value::Int(0)));
+        inserted.push(("new".into(), Value::Float(2.0)));
+        assert!(r2.record(&inserted).is_err());
         let _ = std::fs::remove_dir_all(dir);
     }
 }

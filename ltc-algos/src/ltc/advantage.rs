@@ -12,6 +12,8 @@
 //! term penalises negative values), but a network can still output a negative value, for which a real power with
 //! α = 0.7 is undefined. Our choice: such a state gets `k · 0 = 0` as its upper clip.
 
+use serde::{Deserialize, Serialize};
+
 use ltc_core::{
     AdvantageEstimator, Advantages, CoreError, CoreResult, EstimatorEntry, EstimatorParams,
     RolloutView, gae,
@@ -105,6 +107,38 @@ pub fn intrinsic_advantages(view: &RolloutView<'_>, k_i: f32) -> CoreResult<Vec<
         .collect())
 }
 
+/// How A_L and A_I enter the hybrid mix (`algo.ltc.part_scale`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PartScale {
+    /// Eq. 10 as written: `β1 · A_GAE + β2 · A_L + β3 · A_I` of the raw terms (the default).
+    #[default]
+    Raw,
+    /// Our variant: A_L and A_I are each rescaled to A_GAE's standard deviation over the rollout before the mix, so
+    /// the β weigh the parts' spreads (a part with no spread is left as it is).
+    GaeStd,
+}
+
+impl PartScale {
+    /// The estimator coefficient that carries it (`part_scale`: 0 raw, 1 gae_std).
+    pub fn coefficient(self) -> f32 {
+        match self {
+            Self::Raw => 0.0,
+            Self::GaeStd => 1.0,
+        }
+    }
+
+    fn from_coefficient(c: f32) -> CoreResult<Self> {
+        match c {
+            0.0 => Ok(Self::Raw),
+            1.0 => Ok(Self::GaeStd),
+            _ => Err(CoreError::Agent(format!(
+                "coefficient `part_scale` = {c}: allowed 0 (raw) or 1 (gae_std)"
+            ))),
+        }
+    }
+}
+
 /// Everything the LTC estimators are built from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LtcAdvantageParams {
@@ -122,6 +156,8 @@ pub struct LtcAdvantageParams {
     pub alpha: f32,
     /// The intrinsic advantage's k_I.
     pub intrinsic_k: f32,
+    /// How A_L and A_I are scaled before the mix.
+    pub part_scale: PartScale,
 }
 
 /// Which of LTC's advantage terms an estimator returns.
@@ -160,21 +196,8 @@ impl AdvantageEstimator for LtcEstimator {
             LtcTerm::Lyapunov => lyapunov_advantages(view, p.dt, p.k, p.alpha)?,
             LtcTerm::Intrinsic => intrinsic_advantages(view, p.intrinsic_k)?,
             LtcTerm::Hybrid => {
-                let [b1, b2, b3] = p.betas;
-                // A zero weight skips its term, so PPO + one part does not need the other part's signals.
-                let a_l = if b2 != 0.0 {
-                    lyapunov_advantages(view, p.dt, p.k, p.alpha)?
-                } else {
-                    vec![0.0; base.advantages.len()]
-                };
-                let a_i = if b3 != 0.0 {
-                    intrinsic_advantages(view, p.intrinsic_k)?
-                } else {
-                    vec![0.0; base.advantages.len()]
-                };
-                (0..base.advantages.len())
-                    .map(|i| b1 * base.advantages[i] + b2 * a_l[i] + b3 * a_i[i])
-                    .collect()
+                let (a_l, a_i) = parts(view, p)?;
+                mix(&base.advantages, a_l.as_deref(), a_i.as_deref(), p)
             }
         };
         Ok(Advantages {
@@ -184,13 +207,103 @@ impl AdvantageEstimator for LtcEstimator {
     }
 }
 
+/// A_L and A_I of a rollout, each `None` where its weight is zero.
+type Parts = (Option<Vec<f32>>, Option<Vec<f32>>);
+
+/// A_L and A_I of `view`, each only where its weight is not zero (so PPO + one part does not need the other part's
+/// signals).
+fn parts(view: &RolloutView<'_>, p: &LtcAdvantageParams) -> CoreResult<Parts> {
+    let a_l = (p.betas[1] != 0.0)
+        .then(|| lyapunov_advantages(view, p.dt, p.k, p.alpha))
+        .transpose()?;
+    let a_i = (p.betas[2] != 0.0)
+        .then(|| intrinsic_advantages(view, p.intrinsic_k))
+        .transpose()?;
+    Ok((a_l, a_i))
+}
+
+/// Mean and (population) standard deviation.
+fn mean_std(x: &[f32]) -> (f64, f64) {
+    let n = x.len().max(1) as f64;
+    let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let var = x
+        .iter()
+        .map(|&v| (f64::from(v) - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    (mean, var.sqrt())
+}
+
+/// `β1 · A_GAE + β2 · A_L + β3 · A_I` (an absent part counts as zero), A_L and A_I first rescaled per
+/// `p.part_scale`.
+fn mix(gae: &[f32], a_l: Option<&[f32]>, a_i: Option<&[f32]>, p: &LtcAdvantageParams) -> Vec<f32> {
+    let gae_std = mean_std(gae).1;
+    let scale = |part: &[f32]| -> f32 {
+        let s = mean_std(part).1;
+        match p.part_scale {
+            PartScale::GaeStd if s > 0.0 => (gae_std / s) as f32,
+            _ => 1.0,
+        }
+    };
+    let [b1, b2, b3] = p.betas;
+    let mut out: Vec<f32> = gae.iter().map(|&g| b1 * g).collect();
+    for (part, beta) in [(a_l, b2), (a_i, b3)] {
+        if let Some(part) = part {
+            let w = beta * scale(part);
+            out.iter_mut().zip(part).for_each(|(o, &a)| *o += w * a);
+        }
+    }
+    out
+}
+
+/// Pearson correlation of `a` and `b` (0 where either has no spread).
+fn correlation(a: &[f32], b: &[f32]) -> f64 {
+    let ((ma, sa), (mb, sb)) = (mean_std(a), mean_std(b));
+    if sa == 0.0 || sb == 0.0 {
+        return 0.0;
+    }
+    let n = a.len().max(1) as f64;
+    let cov = a
+        .iter()
+        .zip(b)
+        .map(|(&x, &y)| (f64::from(x) - ma) * (f64::from(y) - mb))
+        .sum::<f64>()
+        / n;
+    cov / (sa * sb)
+}
+
+/// Diagnostics of one rollout's advantage parts, as update statistics: `adv_gae_std`, then `adv_lyapunov_mean` and
+/// `adv_lyapunov_std` where β2 ≠ 0, `adv_intrinsic_mean` and `adv_intrinsic_std` where β3 ≠ 0 (the raw terms,
+/// before any `part_scale`), and `adv_mix_gae_corr`, the correlation of the hybrid mix with A_GAE (1: the mix is
+/// A_GAE's ranking; near 0: the other parts decide it).
+pub fn part_stats(
+    view: &RolloutView<'_>,
+    p: &LtcAdvantageParams,
+) -> CoreResult<Vec<(&'static str, f64)>> {
+    let base = gae(view, p.gamma, p.gae_lambda)?;
+    let (a_l, a_i) = parts(view, p)?;
+    let mut stats = vec![("adv_gae_std", mean_std(&base.advantages).1)];
+    if let Some(a) = &a_l {
+        let (m, s) = mean_std(a);
+        stats.extend([("adv_lyapunov_mean", m), ("adv_lyapunov_std", s)]);
+    }
+    if let Some(a) = &a_i {
+        let (m, s) = mean_std(a);
+        stats.extend([("adv_intrinsic_mean", m), ("adv_intrinsic_std", s)]);
+    }
+    let mixed = mix(&base.advantages, a_l.as_deref(), a_i.as_deref(), p);
+    stats.push(("adv_mix_gae_corr", correlation(&mixed, &base.advantages)));
+    Ok(stats)
+}
+
 #[cfg(test)]
 #[path = "advantage_tests.rs"]
 mod tests;
 
 impl LtcAdvantageParams {
     /// The parameters from an estimator's params: γ, λ and the coefficients LTC's agent supplies (`beta1..3`,
-    /// `lyapunov_alpha`, `lyapunov_k`, `control_dt`, `intrinsic_k`); an error naming the first one missing.
+    /// `lyapunov_alpha`, `lyapunov_k`, `control_dt`, `intrinsic_k`, `part_scale`); an error naming the first one
+    /// missing.
     pub fn from_estimator_params(p: &EstimatorParams) -> CoreResult<Self> {
         Ok(Self {
             gamma: p.gamma,
@@ -204,6 +317,7 @@ impl LtcAdvantageParams {
             k: p.coefficient("lyapunov_k")?,
             alpha: p.coefficient("lyapunov_alpha")?,
             intrinsic_k: p.coefficient("intrinsic_k")?,
+            part_scale: PartScale::from_coefficient(p.coefficient("part_scale")?)?,
         })
     }
 }

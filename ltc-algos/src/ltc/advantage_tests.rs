@@ -29,6 +29,7 @@ fn params(betas: [f32; 3]) -> LtcAdvantageParams {
         k: 0.5,
         alpha: 0.5,
         intrinsic_k: 2.0,
+        part_scale: PartScale::Raw,
     }
 }
 
@@ -147,4 +148,106 @@ fn lyapunov_term_without_its_signal_is_an_error() {
         .estimate(&view(&r, &z, &z, &f, &f, &[]))
         .expect_err("no signal");
     assert!(e.to_string().contains("lyapunov"), "{e}");
+}
+
+/// A three-step rollout with Lyapunov signals, for the scaling and statistics tests.
+fn three_steps() -> [Vec<f32>; 7] {
+    [
+        vec![1.0, 0.0, 0.5], // rewards
+        vec![2.0, 1.0, 0.0], // values
+        vec![1.0, 0.0, 3.0], // next values
+        vec![4.0, 1.0, 2.0], // V_L
+        vec![3.9, 2.0, 1.0], // V_L next
+        vec![0.0; 3],        // unused
+        vec![0.0; 3],        // unused
+    ]
+}
+
+#[test]
+fn gae_std_scaling_gives_each_part_gae_spread_before_the_mix() {
+    let [r, v, nv, vl, vln, ..] = three_steps();
+    let (te, tr) = ([false; 3], [false; 3]);
+    let extras: [(&str, &[f32]); 2] = [(EXTRA_LYAPUNOV, &vl), (EXTRA_LYAPUNOV_NEXT, &vln)];
+    let view = view(&r, &v, &nv, &te, &tr, &extras);
+    let mut p = params([0.5, 0.3, 0.2]);
+    p.part_scale = PartScale::GaeStd;
+    let got = LtcEstimator {
+        term: LtcTerm::Hybrid,
+        params: p.clone(),
+    }
+    .estimate(&view)
+    .expect("hybrid");
+    let g = gae(&view, p.gamma, p.gae_lambda).expect("gae").advantages;
+    let a_l = lyapunov_advantages(&view, p.dt, p.k, p.alpha).expect("A_L");
+    let a_i = intrinsic_advantages(&view, p.intrinsic_k).expect("A_I");
+    let std = |x: &[f32]| mean_std(x).1 as f32;
+    let (sl, si) = (std(&g) / std(&a_l), std(&g) / std(&a_i));
+    assert!(
+        sl.is_finite() && si.is_finite() && (sl - 1.0).abs() > 0.1,
+        "{sl} {si}"
+    );
+    for i in 0..3 {
+        let want = 0.5 * g[i] + 0.3 * sl * a_l[i] + 0.2 * si * a_i[i];
+        assert!(
+            (got.advantages[i] - want).abs() < 1e-5,
+            "{i}: {} vs {want}",
+            got.advantages[i]
+        );
+    }
+    // A part with no spread is left as it is (no division by zero).
+    let flat_next: Vec<f32> = vl.iter().map(|x| x - 1.0 / 60.0).collect();
+    let flat: [(&str, &[f32]); 2] = [(EXTRA_LYAPUNOV, &vl), (EXTRA_LYAPUNOV_NEXT, &flat_next)];
+    let flat_view = RolloutView {
+        extras: &flat,
+        ..view
+    };
+    let mut q = params([0.9, 0.1, 0.0]);
+    q.part_scale = PartScale::GaeStd;
+    q.dt = 1.0;
+    q.k = 100.0;
+    let out = LtcEstimator {
+        term: LtcTerm::Hybrid,
+        params: q,
+    }
+    .estimate(&flat_view)
+    .expect("flat");
+    assert!(out.advantages.iter().all(|a| a.is_finite()));
+}
+
+#[test]
+fn part_stats_report_each_terms_spread_and_the_mix_correlation() {
+    let [r, v, nv, vl, vln, ..] = three_steps();
+    let (te, tr) = ([false; 3], [false; 3]);
+    let extras: [(&str, &[f32]); 2] = [(EXTRA_LYAPUNOV, &vl), (EXTRA_LYAPUNOV_NEXT, &vln)];
+    let view = view(&r, &v, &nv, &te, &tr, &extras);
+    let p = params([0.5, 0.3, 0.2]);
+    let stats = part_stats(&view, &p).expect("stats");
+    let keys: Vec<&str> = stats.iter().map(|(k, _)| *k).collect();
+    assert_eq!(
+        keys,
+        [
+            "adv_gae_std",
+            "adv_lyapunov_mean",
+            "adv_lyapunov_std",
+            "adv_intrinsic_mean",
+            "adv_intrinsic_std",
+            "adv_mix_gae_corr"
+        ]
+    );
+    let a_l = lyapunov_advantages(&view, p.dt, p.k, p.alpha).expect("A_L");
+    let (m, s) = mean_std(&a_l);
+    assert!((stats[1].1 - m).abs() < 1e-9 && (stats[2].1 - s).abs() < 1e-9);
+    let corr = stats[5].1;
+    assert!((-1.0..=1.0).contains(&corr) && corr < 0.999, "{corr}");
+    // GAE alone: no part statistics beside its own, and the mix is A_GAE (correlation 1).
+    let only = part_stats(
+        &RolloutView {
+            extras: &[],
+            ..view
+        },
+        &params([1.0, 0.0, 0.0]),
+    )
+    .expect("gae");
+    assert_eq!(only.len(), 2);
+    assert!((only[1].1 - 1.0).abs() < 1e-9, "{only:?}");
 }

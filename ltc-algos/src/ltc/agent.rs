@@ -7,7 +7,8 @@
 //! 1. minimises the empirical Lyapunov risk over the rollout (`num_epochs` × `num_minibatches` Adam steps of V_L);
 //! 2. evaluates the trained V_L on every `s_t` and `s_{t+1}` — the `lyapunov` and `lyapunov_next` signals;
 //! 3. builds the configured estimator (`algo.ppo.advantage_estimator`) with the current k (linear in the run's
-//!    progress, from the runner's [`Agent::set_progress`]) and runs PPO's update with it.
+//!    progress, from the runner's [`Agent::set_progress`]) and runs PPO's update with it;
+//! 4. reports the spread of each advantage part ([`super::part_stats`]: `adv_gae_std`, `adv_lyapunov_std`, …).
 //!
 //! With `beta2 = 0` V_L is neither trained nor evaluated (A_L is unused), so PPO + the intrinsic advantage costs
 //! nothing extra. All observations fed to V_L go through PPO's observation normaliser, as the actor's do, and
@@ -22,7 +23,9 @@ use ltc_core::{
     SeedStream, Transition, UpdateStats, build_estimator, minibatch_indices, rng_for,
 };
 
-use super::advantage::{EXTRA_LYAPUNOV, EXTRA_LYAPUNOV_NEXT, lyapunov_k};
+use super::advantage::{
+    EXTRA_LYAPUNOV, EXTRA_LYAPUNOV_NEXT, LtcAdvantageParams, lyapunov_k, part_stats,
+};
 use super::config::LtcConfig;
 use super::critic::LyapunovCritic;
 use crate::nn::Activation;
@@ -132,7 +135,7 @@ impl LtcAgent {
 }
 
 /// PPO's estimator parameters `p` (γ, λ) with LTC's coefficients added (`beta1..3`, `lyapunov_alpha`,
-/// `lyapunov_k` = `k`, `control_dt`, `intrinsic_k`).
+/// `lyapunov_k` = `k`, `control_dt`, `intrinsic_k`, `part_scale`).
 pub(crate) fn ltc_config_params(
     mut p: EstimatorParams,
     cfg: &LtcConfig,
@@ -147,6 +150,7 @@ pub(crate) fn ltc_config_params(
         ("lyapunov_k".into(), k),
         ("control_dt".into(), control_dt),
         ("intrinsic_k".into(), cfg.intrinsic.k),
+        ("part_scale".into(), cfg.part_scale.coefficient()),
     ];
     p
 }
@@ -231,6 +235,13 @@ impl Agent for LtcAgent {
             l.rollout = LyapunovRollout::default();
         }
         let params = self.estimator_params();
+        let parts = {
+            let extras = self.ppo.extras_view();
+            part_stats(
+                &self.ppo.buffer.view(&extras),
+                &LtcAdvantageParams::from_estimator_params(&params)?,
+            )?
+        };
         let est = build_estimator(&estimator_entries(), &self.estimator, &params)?;
         self.ppo.set_estimator(est);
         let mut stats = self.ppo.update()?;
@@ -244,6 +255,8 @@ impl Agent for LtcAgent {
                 ("lyapunov_mean", mean),
             ]);
         }
+        // Last, so that a run resumed from an older binary's metrics.csv only gains columns at the end.
+        stats.extend(parts);
         Ok(stats)
     }
 

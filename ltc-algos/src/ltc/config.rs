@@ -8,7 +8,7 @@
 use ltc_core::{ConfigError, check_positive, check_range};
 use serde::{Deserialize, Serialize};
 
-use super::advantage::check_betas;
+use super::advantage::{PartScale, check_betas};
 
 /// `[algo.ltc.lyapunov]`: the Lyapunov critic V_L and the Lyapunov advantage's constants.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -75,6 +75,9 @@ pub struct LtcConfig {
     pub lyapunov: LyapunovConfig,
     /// A_I.
     pub intrinsic: IntrinsicConfig,
+    /// How A_L and A_I are scaled before the mix: `raw` (Eq. 10 as written, the default) or `gae_std` (each
+    /// rescaled to A_GAE's standard deviation over the rollout first; our variant, the paper is silent on scale).
+    pub part_scale: PartScale,
 }
 
 impl Default for LtcConfig {
@@ -85,6 +88,7 @@ impl Default for LtcConfig {
             beta3: 0.1,
             lyapunov: LyapunovConfig::default(),
             intrinsic: IntrinsicConfig::default(),
+            part_scale: PartScale::Raw,
         }
     }
 }

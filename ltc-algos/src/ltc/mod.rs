@@ -9,9 +9,9 @@ mod critic;
 mod risk;
 
 pub use advantage::{
-    EXTRA_LYAPUNOV, EXTRA_LYAPUNOV_NEXT, LtcAdvantageParams, LtcEstimator, LtcTerm, check_betas,
-    intrinsic_advantage, intrinsic_advantages, lie_derivative, ltc_estimator_entries,
-    lyapunov_advantage, lyapunov_advantages, lyapunov_k,
+    EXTRA_LYAPUNOV, EXTRA_LYAPUNOV_NEXT, LtcAdvantageParams, LtcEstimator, LtcTerm, PartScale,
+    check_betas, intrinsic_advantage, intrinsic_advantages, lie_derivative, ltc_estimator_entries,
+    lyapunov_advantage, lyapunov_advantages, lyapunov_k, part_stats,
 };
 pub use agent::LtcAgent;
 pub(crate) use agent::ltc_config_params;
