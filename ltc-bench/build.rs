@@ -3,7 +3,7 @@
 //! and the key numeric dependencies as `Cargo.lock` pins them.
 //!
 //! Output (`cargo:rustc-env`): `LTC_GIT_REVISION` (40 hex digits, or `unknown` when not built from a git
-//! checkout), `LTC_GIT_DIRTY` (`true`/`false`), `LTC_RUSTC_VERSION` (`rustc -V`), `LTC_BUILD_TARGET`,
+//! checkout), `LTC_GIT_DIRTY` (`true`/`false`: whether the tracked sources, [`SOURCES`], had uncommitted changes), `LTC_RUSTC_VERSION` (`rustc -V`), `LTC_BUILD_TARGET`,
 //! `LTC_BUILD_PROFILE`; and `$OUT_DIR/locked_versions.rs`, a `&[(&str, &str)]` of package name and version.
 
 // Cargo reads a build script's directives from its standard output.
@@ -31,6 +31,17 @@ const KEY_PACKAGES: &[&str] = &[
     "tobj",
     "urdf-rs",
     "mjcf-rs",
+];
+
+/// The workspace paths the binary is built from: watched for changes, and the ones `LTC_GIT_DIRTY` looks at.
+const SOURCES: &[&str] = &[
+    "Cargo.toml",
+    "Cargo.lock",
+    "ltc-core",
+    "ltc-envs",
+    "ltc-algos",
+    "ltc-bench",
+    "vendor",
 ];
 
 fn main() {
@@ -128,28 +139,21 @@ fn git_state(workspace: &Path) -> (String, bool) {
             watched.push(common.join(branch));
         }
     }
-    watched.extend(
-        [
-            "Cargo.toml",
-            "ltc-core",
-            "ltc-envs",
-            "ltc-algos",
-            "ltc-bench",
-            "vendor",
-        ]
-        .iter()
-        .map(|p| workspace.join(p)),
-    );
+    watched.extend(SOURCES.iter().map(|p| workspace.join(p)));
     // A watched path that does not exist would rerun the script at every build.
     for p in watched.iter().filter(|p| p.exists()) {
         println!("cargo:rerun-if-changed={}", p.display());
     }
-    let dirty = git(&[
+    // Only the sources count: a run writing its tracked results/ files while a binary builds does not make the
+    // binary's code uncommitted.
+    let mut args = vec![
         "--no-optional-locks",
         "status",
         "--porcelain",
         "--untracked-files=no",
-    ])
-    .is_some_and(|s| !s.is_empty());
+        "--",
+    ];
+    args.extend(SOURCES);
+    let dirty = git(&args).is_some_and(|s| !s.is_empty());
     (revision, dirty)
 }
