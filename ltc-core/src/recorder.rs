@@ -51,8 +51,9 @@ impl Recorder for MemoryRecorder {
 }
 
 /// A CSV file with a fixed header. Every row rewrites the file atomically (metric files are small), so an
-/// interrupted run never leaves a torn file. A row may add columns after the header's last (a resumed run whose
-/// binary records more statistics); the earlier rows get blanks in them. Any other change of columns is an error.
+/// interrupted run never leaves a torn file. A row may add columns to the header's, keeping its order (a resumed run
+/// whose binary records more statistics); the earlier rows get blanks in them. Any other change of columns (one
+/// dropped, renamed or moved) is an error.
 #[derive(Debug)]
 pub struct CsvRecorder {
     path: PathBuf,
@@ -129,19 +130,37 @@ impl CsvRecorder {
     }
 }
 
+/// Where each of `old`'s columns sits in `new`, when `new` is `old` with columns added (in order) and is longer.
+fn subsequence_positions(old: &[String], new: &[String]) -> Option<Vec<usize>> {
+    if new.len() <= old.len() {
+        return None;
+    }
+    let mut at = Vec::with_capacity(old.len());
+    let mut next = 0;
+    for o in old {
+        let i = next + new[next..].iter().position(|n| n == o)?;
+        at.push(i);
+        next = i + 1;
+    }
+    Some(at)
+}
+
 impl Recorder for CsvRecorder {
     fn record(&mut self, row: &Record) -> CoreResult<()> {
         let names: Vec<String> = row.iter().map(|(k, _)| k.clone()).collect();
         if self.header.is_empty() {
             self.header = names;
-        } else if names.len() > self.header.len() && names.starts_with(&self.header) {
-            // A resumed file meets a newer binary that records more statistics: the new columns go at the end
-            // and the earlier rows hold blanks there (not measured), as a warm-up row's update columns do.
+        } else if let Some(at) = subsequence_positions(&self.header, &names) {
+            // A resumed file meets a newer binary that records more statistics: the earlier rows hold blanks in
+            // the new columns (not measured), as a warm-up row's update columns do.
+            for l in &mut self.lines {
+                let mut wide = vec![String::new(); names.len()];
+                for (v, &i) in l.drain(..).zip(&at) {
+                    wide[i] = v;
+                }
+                *l = wide;
+            }
             self.header = names;
-            let width = self.header.len();
-            self.lines
-                .iter_mut()
-                .for_each(|l| l.resize(width, String::new()));
         } else if self.header != names {
             return Err(CoreError::Columns {
                 path: self.path.clone(),
@@ -186,20 +205,21 @@ mod tests {
         assert!(text.ends_with("30,9,\n"));
         let bad = vec![("other".to_string(), Value::Int(1))];
         assert!(r2.record(&bad).is_err());
-        // New columns at the end: the earlier rows get blanks, the header grows.
+        // New columns, in the middle and at the end: the earlier rows get blanks there, the header grows.
         let mut wider = row(40, 1.5);
+        wider.insert(2, ("mid".into(), Value::Int(7)));
         wider.push(("new".into(), Value::Float(2.0)));
-        r2.record(&wider).expect("a column added at the end");
+        r2.record(&wider).expect("columns added");
         let text = std::fs::read_to_string(&p).expect("read");
-        assert_eq!(text.lines().next(), Some("step,x,e,new"));
-        assert_eq!(text.lines().nth(3), Some("30,9,,"));
-        assert!(text.ends_with("40,1.5,,2\n"));
-        // Dropping it again, or a column inserted before the end, is an error.
+        assert_eq!(text.lines().next(), Some("step,x,mid,e,new"));
+        assert_eq!(text.lines().nth(3), Some("30,9,,,"));
+        assert!(text.ends_with("40,1.5,7,,2\n"));
+        // Dropping a column again, or moving one, is an error.
         assert!(r2.record(&row(50, 1.0)).is_err());
-        let mut inserted = row(50, 1.0);
-        inserted.insert(1, ("mid".into(), Value::Int(0)));
-        inserted.push(("new".into(), Value::Float(2.0)));
-        assert!(r2.record(&inserted).is_err());
+        let mut moved = wider.clone();
+        moved.swap(0, 1);
+        moved.push(("more".into(), Value::Int(0)));
+        assert!(r2.record(&moved).is_err());
         let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -255,7 +255,6 @@ impl Agent for LtcAgent {
                 ("lyapunov_mean", mean),
             ]);
         }
-        // Last, so that a run resumed from an older binary's metrics.csv only gains columns at the end.
         stats.extend(parts);
         Ok(stats)
     }
