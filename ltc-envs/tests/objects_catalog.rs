@@ -29,10 +29,14 @@ fn embedded_objects_have_measured_extents_and_positive_definite_inertia() {
             );
             assert!((o.extents[k] * 1e3 - want[k]).abs() < 0.05, "{}", o.name);
         }
+        // The default `origin = "model"`: the box's centre lies where the model has it (`objects_origin.rs`).
         let c = (aabb.maxs + aabb.mins) * 0.5;
+        let want =
+            rapier3d::math::Vector::from_array(find_spec(&o.name).expect("known").bbox_centre_mm)
+                * 1e-3;
         assert!(
-            c.abs().max_element() < 1e-5,
-            "{} not centred: {c:?}",
+            (c - want).abs().max_element() < 1e-5,
+            "{} centre {c:?}, model's {want:?}",
             o.name
         );
         let mp = o.nominal_mass_properties();

@@ -62,8 +62,13 @@ fn five_real_models_load_with_measured_extents() {
                 want[k]
             );
         }
-        let c = (aabb.maxs + aabb.mins) * 0.5;
-        assert!(c.abs().max_element() < 1e-5, "{name} not re-centred: {c:?}");
+        // The default `origin = "model"` keeps the mesh's own frame: the box's centre where the table has it.
+        let c = (aabb.maxs + aabb.mins) * 0.5 * 1e3;
+        let table = find_spec(name).expect("known").bbox_centre_mm;
+        assert!(
+            (0..3).all(|k| (c[k] - table[k]).abs() < 0.01),
+            "{name}: centre {c:?} mm, table {table:?}"
+        );
         let mp = o.nominal_mass_properties();
         assert!(
             mp.mass() > 0.0 && mp.principal_inertia().min_element() > 0.0,

@@ -1,9 +1,10 @@
 //! Catalog objects in rapier: dropped on a flat, box-shaped stand-in for the palm, each object settles without
-//! tunnelling or jitter, with nominal and randomized physical parameters. Bodies use the config's damping
+//! tunnelling or jitter, with nominal and randomized physical parameters, under both `objects.origin` values (the
+//! model origin moves the centre of mass: see the two tests' exceptions). Bodies use the config's damping
 //! (angular 0.5 /s, see `ObjectsConfig::angular_damping`); rapier's default 1/60 s step, one step per control step.
 
 use ltc_envs::objects::{
-    CatalogObject, ObjectCatalog, ObjectParams, ObjectsConfig, sample_randomization,
+    CatalogObject, ObjectCatalog, ObjectOrigin, ObjectParams, ObjectsConfig, sample_randomization,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -72,8 +73,9 @@ fn drop_with(
         .friction(1.0)
         .build();
     world.insert_collider(palm, None);
-    let half_z = 0.5 * object.extents[2] * params.scale;
-    let start = Vector::new(0.0, 0.0, PALM_TOP + half_z + height);
+    // The body origin is `bbox_centre` off the bounding box's centre (the model's origin under `origin = "model"`).
+    let below_origin = (0.5 * object.extents[2] - object.bbox_centre[2]) * params.scale;
+    let start = Vector::new(0.0, 0.0, PALM_TOP + below_origin + height);
     let body = world.insert_body(
         cfg.body_builder()
             .translation(start)
@@ -147,55 +149,85 @@ fn check(name: &str, t: &Trace, max_dip: f32) {
     );
 }
 
+/// The embedded catalog with `origin`.
+fn catalog(origin: ObjectOrigin) -> ObjectCatalog {
+    ObjectCatalog::load(&ObjectsConfig {
+        origin,
+        ..ObjectsConfig::default()
+    })
+    .expect("catalog")
+}
+
+/// Under `model` the pear's centre of mass is its model origin, 23 mm outside its hull at the bottom edge: it comes
+/// to rest on the palm but keeps rocking (measured: 2.6 cm/s, 1.8 rad/s, 5 mm drift in the 8th second), so its
+/// jitter checks are left out there.
 #[test]
 fn every_embedded_object_settles_on_a_flat_palm() {
-    let cfg = ObjectsConfig::default();
-    let cat = ObjectCatalog::load(&cfg).expect("catalog");
-    let nominal = ObjectParams {
-        scale: 1.0,
-        ..ObjectParams::nominal(&cfg.randomization)
-    };
-    let mut deep = Vec::new();
-    for o in cat.objects() {
-        let t = drop_on_palm(o, &nominal);
-        check(&o.name, &t, 0.012);
-        if t.min_bottom < PALM_TOP - 0.002 {
-            deep.push(o.name.clone());
+    for origin in [ObjectOrigin::BboxCentre, ObjectOrigin::Model] {
+        let cat = catalog(origin);
+        let nominal = ObjectParams {
+            scale: 1.0,
+            ..ObjectParams::nominal(&ObjectsConfig::default().randomization)
+        };
+        let mut deep = Vec::new();
+        for o in cat.objects() {
+            let mut t = drop_on_palm(o, &nominal);
+            if origin == ObjectOrigin::Model && o.name == "pear" {
+                assert!(
+                    t.late_spin < 2.5 && t.late_drift < 0.01,
+                    "pear rocks more: {}",
+                    t.late_spin
+                );
+                (t.late_speed, t.late_spin, t.late_drift) = (0.0, 0.0, 0.0);
+            }
+            check(&format!("{} ({})", o.name, origin.as_str()), &t, 0.012);
+            if t.min_bottom < PALM_TOP - 0.002 {
+                deep.push(o.name.clone());
+            }
         }
+        // Only the toppling pear dips more than 2 mm.
+        assert!(deep.len() <= 1, "objects dipping more than 2 mm: {deep:?}");
     }
-    // Only the toppling pear dips more than 2 mm.
-    assert!(deep.len() <= 1, "objects dipping more than 2 mm: {deep:?}");
 }
 
 /// Thrown objects: while an object is over the palm its lowest point never goes deeper than 1 cm into it (half the
-/// palm's thickness, beyond which a contact would push it out below). At 15 m/s a 1/60 s step travels 25 cm, more than ten times the palm's thickness, yet rapier's
-/// speculative contacts (prediction distance 2 cm by default) stop every object on the palm without CCD.
+/// palm's thickness, beyond which a contact would push it out below), and every object that stays over the palm
+/// ends resting on top. At 15 m/s a 1/60 s step travels 25 cm, more than ten times the palm's thickness, yet
+/// rapier's speculative contacts (prediction distance 2 cm by default) stop every object on the palm without CCD.
 /// (Measured while writing this test: `ccd_enabled(true)` changed nothing here, and `soft_ccd_prediction(0.1)`
 /// left the pen resting 17 mm deep inside the palm — do not use soft CCD for the catch.)
+///
+/// Under `model` the fruits turn about their model origin at or outside their bottom, and a part swinging down on
+/// impact dips deeper for a step (measured into the 2 cm palm at 15 m/s: pear 37 mm, lemon 24, orange 18, peach
+/// 14, apple 12; at 4 m/s pear 16, lemon 13, the others ≤ 4; under `bbox_centre` at most 8 mm; CCD changes
+/// nothing); they still end on top, so the transient bound is 4 cm there.
 #[test]
 fn thrown_objects_do_not_tunnel_through_the_palm() {
-    let cfg = ObjectsConfig::default();
-    let cat = ObjectCatalog::load(&cfg).expect("catalog");
-    let nominal = ObjectParams {
-        scale: 1.0,
-        ..ObjectParams::nominal(&cfg.randomization)
-    };
-    for o in cat.objects() {
-        for speed in [4.0, 15.0] {
-            let t = drop_with(o, &nominal, 0.2, speed, 1);
-            assert!(
-                t.min_bottom > PALM_TOP - 0.01,
-                "{} at {speed} m/s went into the palm: {} m",
-                o.name,
-                t.min_bottom
-            );
-            // A round object may bounce and roll off the palm's edge; if it stayed, it rests on top.
-            assert!(
-                t.left_palm || (t.final_bottom - PALM_TOP).abs() < 1.5e-3,
-                "{} at {speed} m/s did not end on the palm: {} m",
-                o.name,
-                t.final_bottom
-            );
+    for (origin, max_dip) in [
+        (ObjectOrigin::BboxCentre, 0.01),
+        (ObjectOrigin::Model, 0.04),
+    ] {
+        let cat = catalog(origin);
+        let nominal = ObjectParams {
+            scale: 1.0,
+            ..ObjectParams::nominal(&ObjectsConfig::default().randomization)
+        };
+        for o in cat.objects() {
+            for speed in [4.0, 15.0] {
+                let t = drop_with(o, &nominal, 0.2, speed, 1);
+                let name = format!("{} ({}) at {speed} m/s", o.name, origin.as_str());
+                assert!(
+                    t.min_bottom > PALM_TOP - max_dip,
+                    "{name} went into the palm: {} m",
+                    t.min_bottom
+                );
+                // A round object may bounce and roll off the palm's edge; if it stayed, it rests on top.
+                assert!(
+                    t.left_palm || (t.final_bottom - PALM_TOP).abs() < 1.5e-3,
+                    "{name} did not end on the palm: {} m",
+                    t.final_bottom
+                );
+            }
         }
     }
 }

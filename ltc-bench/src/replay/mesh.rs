@@ -238,6 +238,7 @@ mod tests {
                 owner: Owner::Object,
                 points: cube.iter().map(|p| [p[0] + shift, p[1], p[2]]).collect(),
             }],
+            object_pos: [0.5, 0.5, 0.5],
             goal_pos: [0.0, 0.0, 0.4],
             goal_axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         };

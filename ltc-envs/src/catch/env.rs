@@ -2,7 +2,8 @@
 //! the object, a ground plane at z = 0, and a goal pose (a marker only: no body, no collisions). 60 Hz control,
 //! `physics.substeps` physics steps per control step. Reset puts bodies back; the world is never rebuilt.
 //! With `[env.objects.disturbance]` enabled, reset moves the hands' start poses and every observation carries noise
-//! (`disturbance.rs`).
+//! (`disturbance.rs`); with `env.objects.origin = "model"` it moves an object that would start inside a hand out of
+//! it (`start.rs`).
 
 use ltc_core::{Env, EnvError, EnvSpec, SeedStream, StepInfo, StepOutcome};
 use rand::{RngExt, SeedableRng};
@@ -23,10 +24,12 @@ use super::obs::{
 use super::reset::{ResetState, check_reset};
 use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
 use super::sense::{hand_obs, palm_body};
+use super::start::start_lift;
 use super::task::TaskParams;
 use crate::hand::{BaseMode, Hand, HandConfig, HandModel, NUM_JOINTS, RapierSets};
 use crate::objects::{
-    CatalogObject, MassDistribution, MassInertia, ObjectParams, ObjectsConfig, sample_randomization,
+    CatalogObject, MassDistribution, MassInertia, ObjectOrigin, ObjectParams, ObjectsConfig,
+    sample_randomization,
 };
 
 /// Collision groups: hand `i` is in group `i` and collides with everything but itself (no self-contacts); the
@@ -510,6 +513,15 @@ impl CatchEnv {
         self.set_object_colliders(r);
         let start = self.params.object_start + Vector::from_array(r.position_offset);
         self.place_object(start, r.rotation(), Vector::ZERO, Vector::ZERO);
+        if self.object.source.origin == ObjectOrigin::Model {
+            // Out of the thrower's palm (its outward normal is the palm frame's −y, §6.0) if it overlaps a hand.
+            let palm = self.world.bodies.get(self.palms[0]);
+            let out = *palm.ok_or(CatchError::MissingBody("palm"))?.rotation() * Vector::NEG_Y;
+            let lift = start_lift(&self.world, self.object.body, &self.hands, out);
+            if lift > 0.0 {
+                self.place_object(start + out * lift, r.rotation(), Vector::ZERO, Vector::ZERO);
+            }
+        }
         self.last_actions = [0.0; ACT_DIM];
         self.steps = 0;
         self.episode_return = 0.0;

@@ -19,6 +19,7 @@ mod outline;
 mod reset;
 mod reward;
 mod sense;
+mod start;
 mod task;
 
 pub use assets::{build_catch_env, object_for_env, shared_assets};
@@ -43,4 +44,5 @@ pub use reward::{
     RewardInputs, RewardParams, RewardTerms, action_penalty, pose_reward, quat_diff, reward_terms,
     rot_dist,
 };
+pub use start::START_CLEARANCE;
 pub use task::{HandPose, PALM_IN_ACTOR, Task, TaskParams};

@@ -31,6 +31,8 @@ pub struct OutlinePiece {
 pub struct SceneOutline {
     /// Every convex piece of every hand and object collider.
     pub pieces: Vec<OutlinePiece>,
+    /// The object body's reference point (what the reward compares with the goal: `env.objects.origin`), metres.
+    pub object_pos: [f32; 3],
     /// Goal position, metres.
     pub goal_pos: [f32; 3],
     /// Goal frame axes (x, y, z) in the world.
@@ -107,8 +109,11 @@ pub fn scene_outline(env: &CatchEnv) -> SceneOutline {
         }));
     }
     let goal = env.goal();
+    // The object body always exists; NaN would mark a missing one.
+    let object_pos = env.object_state().map_or([f32::NAN; 3], |s| s.0.to_array());
     SceneOutline {
         pieces,
+        object_pos,
         goal_pos: goal.translation.to_array(),
         goal_axes: [Vector::X, Vector::Y, Vector::Z].map(|a| (goal.rotation * a).to_array()),
     }

@@ -21,6 +21,7 @@ use super::features::{
 };
 use super::geometry::{bounds, hulls, recentre, shape_from_hulls, surface_of_hulls};
 use super::mesh::load_model_pieces;
+use super::origin::{ObjectOrigin, centred_to_model_frame};
 use super::randomization::ObjectParams;
 use super::table::{Split, find_spec, known_names};
 
@@ -41,18 +42,23 @@ pub struct CatalogObject {
     pub source: ObjectSource,
     /// The collision mesh read (mesh source only).
     pub path: Option<PathBuf>,
-    /// Collider shape at scale 1: one convex hull or a compound of convex hulls, centred at its bounding-box centre
-    /// (the collection's fruit meshes have their origin at the bottom; the catalog re-centres them).
+    /// Collider shape at scale 1: one convex hull or a compound of convex hulls, in the object (body) frame of
+    /// `origin`: the model's own frame, or centred at its bounding-box centre.
     pub shape: SharedShape,
+    /// The point the object frame is placed at (`objects.origin`).
+    pub origin: ObjectOrigin,
     /// Bounding-box extents along x, y, z at scale 1, metres.
     pub extents: [f32; 3],
+    /// Bounding-box centre in the object frame at scale 1, metres: zero for `bbox_centre` (to rounding), the
+    /// mesh's own centre relative to the model origin for `model` (a scaled instance scales it too).
+    pub bbox_centre: [f32; 3],
     /// Number of convex pieces.
     pub num_pieces: usize,
     /// Shape class from the clustering.
     pub class: ShapeClass,
     /// The 2-D shape feature (observation dims 422–423).
     pub feature: [f32; 2],
-    /// The surface points the feature was computed from (object frame, metres).
+    /// The surface points the feature was computed from (metres, centred at the bounding box whatever `origin`).
     pub surface_points: Vec<[f32; 3]>,
     /// The convex pieces at scale 1.
     hulls: Vec<ConvexPolyhedron>,
@@ -107,7 +113,8 @@ impl CatalogObject {
         shape_from_hulls(&self.scaled_hulls(scale))
     }
 
-    /// Uniform-density mass properties at scale 1 ([`NOMINAL_DENSITY`]).
+    /// Uniform-density mass properties at scale 1 ([`NOMINAL_DENSITY`]), the centre of mass where `origin` puts it
+    /// (the URDF `<inertial><origin>` for `model`, the centroid for `bbox_centre`).
     pub fn nominal_mass_properties(&self) -> MassProperties {
         self.nominal_mass
     }
@@ -145,15 +152,23 @@ pub struct ObjectCatalog {
     selected: Vec<usize>,
 }
 
-/// An object's convex pieces (point sets), its capsule pieces ([`embedded_object`]; none from a mesh), model
-/// folder and collision-mesh path (mesh source only).
-type Pieces = (
-    Vec<Vec<Vector>>,
-    Vec<Option<Capsule>>,
-    String,
-    Option<PathBuf>,
-);
+/// An object's pieces centred at their bounding box, before the hulls.
+struct Pieces {
+    /// Convex pieces (point sets).
+    points: Vec<Vec<Vector>>,
+    /// Per piece, its capsule ([`embedded_object`]; none from a mesh).
+    capsules: Vec<Option<Capsule>>,
+    /// Model folder.
+    model: &'static str,
+    /// Collision-mesh path (mesh source only).
+    path: Option<PathBuf>,
+    /// Under `origin = "model"`: the bounding-box centre in the model's frame and the centre of mass there (the
+    /// URDF `<inertial><origin>`); `None` for `bbox_centre`.
+    model_frame: Option<(Vector, Vector)>,
+}
 
+/// The pieces of object `name`, centred at their bounding box: the embedded ones as built, a mesh's moved by its
+/// bounding-box centre in the URDF link frame.
 fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
     let spec = find_spec(name).ok_or_else(|| {
         ltc_core::ConfigError::new(
@@ -161,29 +176,86 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
             format!("unknown object `{name}`; allowed: {}", known_names()),
         )
     })?;
-    match cfg.source {
+    let model = cfg.origin == ObjectOrigin::Model;
+    Ok(match cfg.source {
         ObjectSource::Embedded => {
-            let (pieces, capsules) = embedded_object(spec);
-            Ok((pieces, capsules, spec.model.to_string(), None))
+            let (points, capsules) = embedded_object(spec);
+            // The URDF inertial origin is the link origin in every model of the table.
+            let centre = Vector::from_array(spec.bbox_centre_mm) * 1e-3;
+            Pieces {
+                points,
+                capsules,
+                model: spec.model,
+                path: None,
+                model_frame: model.then_some((centre, Vector::ZERO)),
+            }
         }
         ObjectSource::Dir => {
-            let (mut pieces, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
-            recentre(&mut pieces);
-            let capsules = vec![None; pieces.len()];
-            Ok((
-                pieces,
-                capsules,
-                spec.model.to_string(),
-                Some(info.collision_mesh),
-            ))
+            let (mut points, info) = load_model_pieces(name, spec.model, &cfg.dir)?;
+            let centre = recentre(&mut points);
+            Pieces {
+                capsules: vec![None; points.len()],
+                points,
+                model: spec.model,
+                path: Some(info.collision_mesh),
+                model_frame: model.then_some((centre, info.inertial_origin)),
+            }
         }
+    })
+}
+
+/// Object `name` of `split`: its pieces' hulls in the object frame of `cfg.origin` and `cfg.feature_points` surface
+/// points (stream `object-surface/<name>` of `cfg.feature_seed`) sampled on the centred hulls, so both origins give
+/// the same feature. The feature and class are filled in by [`ObjectCatalog::load_with_encoder`].
+fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<CatalogObject> {
+    let mut pieces = build_pieces(cfg, name)?;
+    let mut hs = hulls(name, &pieces.points)?;
+    // Seeded per object name, so reordering the lists does not change an object's samples.
+    let seed = ltc_core::derive_seed(cfg.feature_seed, &format!("object-surface/{name}"), 0);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let surface_points = sample_surface(&surface_of_hulls(&hs), &hs, cfg.feature_points, &mut rng);
+    if surface_points.len() < cfg.feature_points / 2 {
+        return Err(ObjectError::Features(format!(
+            "object `{name}`: only {} surface points",
+            surface_points.len()
+        )));
     }
+    if let Some((centre, _)) = pieces.model_frame {
+        centred_to_model_frame(&mut pieces.points, &mut pieces.capsules, centre);
+        hs = hulls(name, &pieces.points)?;
+    }
+    let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
+    let (lo, hi) = bounds(&hull_points);
+    let shape = shape_from_hulls(&hs);
+    let mut nominal_mass = shape.mass_properties(NOMINAL_DENSITY);
+    if let Some((_, com)) = pieces.model_frame {
+        nominal_mass.local_com = com;
+    }
+    Ok(CatalogObject {
+        name: name.to_string(),
+        model: pieces.model.to_string(),
+        split,
+        source: cfg.source,
+        path: pieces.path,
+        shape,
+        origin: cfg.origin,
+        extents: (hi - lo).to_array(),
+        bbox_centre: ((lo + hi) * 0.5).to_array(),
+        num_pieces: hs.len(),
+        class: ShapeClass::Regular,
+        feature: [0.0; 2],
+        surface_points,
+        graphs: hs.iter().map(|h| Arc::new(HullGraph::new(h))).collect(),
+        capsules: pieces.capsules,
+        hulls: hs,
+        nominal_mass,
+    })
 }
 
 impl ObjectCatalog {
-    /// Validates `cfg`, builds (embedded) or loads (dir) every object of `cfg.train` and `cfg.test`, samples
-    /// `cfg.feature_points` surface points per object (stream `object-surface/<name>` of `cfg.feature_seed`) and
-    /// fits the shape features with the [`GeometricDescriptor`] (PCA on `cfg.train`, so an object's feature depends
+    /// Validates `cfg`, builds (embedded) or loads (dir) every object of `cfg.train` and `cfg.test` in the object
+    /// frame of `cfg.origin`, samples `cfg.feature_points` surface points per object (stream
+    /// `object-surface/<name>` of `cfg.feature_seed`) and fits the shape features with the [`GeometricDescriptor`] (PCA on `cfg.train`, so an object's feature depends
     /// on the training list).
     pub fn load(cfg: &ObjectsConfig) -> ObjectResult<ObjectCatalog> {
         Self::load_with_encoder(cfg, &GeometricDescriptor::default())
@@ -201,44 +273,10 @@ impl ObjectCatalog {
             .map(|n| (n.clone(), Split::Train))
             .chain(cfg.test.iter().map(|n| (n.clone(), Split::Test)))
             .collect();
-        let mut objects = Vec::with_capacity(names.len());
-        for (name, split) in &names {
-            let (pieces, capsules, model, path) = build_pieces(cfg, name)?;
-            let hs = hulls(name, &pieces)?;
-            let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
-            let (lo, hi) = bounds(&hull_points);
-            // Seeded per object name, so reordering the lists does not change an object's samples.
-            let seed =
-                ltc_core::derive_seed(cfg.feature_seed, &format!("object-surface/{name}"), 0);
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let surface_points =
-                sample_surface(&surface_of_hulls(&hs), &hs, cfg.feature_points, &mut rng);
-            if surface_points.len() < cfg.feature_points / 2 {
-                return Err(ObjectError::Features(format!(
-                    "object `{name}`: only {} surface points",
-                    surface_points.len()
-                )));
-            }
-            let shape = shape_from_hulls(&hs);
-            let nominal_mass = shape.mass_properties(NOMINAL_DENSITY);
-            objects.push(CatalogObject {
-                name: name.clone(),
-                model,
-                split: *split,
-                source: cfg.source,
-                path,
-                shape,
-                extents: (hi - lo).to_array(),
-                num_pieces: hs.len(),
-                class: ShapeClass::Regular,
-                feature: [0.0; 2],
-                surface_points,
-                graphs: hs.iter().map(|h| Arc::new(HullGraph::new(h))).collect(),
-                capsules,
-                hulls: hs,
-                nominal_mass,
-            });
-        }
+        let mut objects = names
+            .iter()
+            .map(|(name, split)| build_object(cfg, name, *split))
+            .collect::<ObjectResult<Vec<_>>>()?;
         let points: Vec<Vec<[f32; 3]>> = objects.iter().map(|o| o.surface_points.clone()).collect();
         let is_train: Vec<bool> = objects.iter().map(|o| o.split == Split::Train).collect();
         let features =

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use ltc_core::{ConfigError, check_range};
 use serde::{Deserialize, Serialize};
 
+use super::origin::ObjectOrigin;
 use super::table::{Split, default_names, find_spec, known_names};
 
 /// Where the collision shapes come from.
@@ -196,6 +197,12 @@ pub struct ObjectsConfig {
     /// least the number of selected objects (blocks of `⌊n_envs/n_objects⌋` or one more). The paper: 256 (64 for
     /// Abreast).
     pub envs_per_object: usize,
+    /// The object body's reference point (what the start pose sets, the observation reports and the reward and
+    /// success distance measure) and its centre of mass: `model` (default: the model's own origin, the authors'
+    /// IsaacGym actor root, centre of mass at the URDF `<inertial><origin>`, a start overlapping a hand moved out of
+    /// it) or `bbox_centre` (the bounding-box centre and the shape's centroid, the env before this key). See
+    /// [`ObjectOrigin`].
+    pub origin: ObjectOrigin,
     /// Surface points sampled per object for the shape feature.
     pub feature_points: usize,
     /// Seed of the surface-point sampling (the feature is a fixed prior, not a per-run quantity).
@@ -222,6 +229,7 @@ impl Default for ObjectsConfig {
             split: SplitSelection::Train,
             only: Vec::new(),
             envs_per_object: 0,
+            origin: ObjectOrigin::Model,
             feature_points: 2048,
             feature_seed: 0,
             randomization: RandomizationConfig::default(),

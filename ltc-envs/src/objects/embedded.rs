@@ -1,7 +1,8 @@
 //! The embedded default: each object built in code as convex pieces that keep its character (a curved capsule chain
 //! for the banana, a flat box for the poker, a concave dish compound for the bowl, …), then scaled per axis to the
 //! measured bounding box of its collision mesh (§8.2), centred at the origin. Builders work in millimetres; only the
-//! proportions matter because of the final fit.
+//! proportions matter because of the final fit. With `objects.origin = "model"` the catalog then moves the pieces
+//! into the model's own frame by the table's `bbox_centre_mm`, so the model origin lies where the mesh has it.
 
 use rapier3d::math::Vector;
 use rapier3d::parry::shape::Capsule;

@@ -23,6 +23,9 @@ pub struct UrdfInfo {
     pub mass: f32,
     /// Diagonal of the inertia tensor from `<inertial>`, kg·m².
     pub inertia: [f32; 3],
+    /// Centre of mass: the translation of `<inertial><origin xyz>`, metres in the link frame (its `rpy`, the
+    /// principal axes, is not read; it is zero in every model of the collection).
+    pub inertial_origin: Vector,
     /// The collision mesh file, resolved against the URDF's folder.
     pub collision_mesh: PathBuf,
     /// Per-axis mesh scale from `<mesh scale>`.
@@ -84,9 +87,11 @@ pub fn read_urdf(object: &str, urdf_path: &Path) -> ObjectResult<UrdfInfo> {
     let s = scale.as_ref().map_or([1.0; 3], |s| s.0);
     let (xyz, rpy) = (collision.origin.xyz.0, collision.origin.rpy.0);
     let i = &link.inertial.inertia;
+    let com = link.inertial.origin.xyz.0;
     Ok(UrdfInfo {
         mass: link.inertial.mass.value as f32,
         inertia: [i.ixx as f32, i.iyy as f32, i.izz as f32],
+        inertial_origin: Vector::new(com[0] as f32, com[1] as f32, com[2] as f32),
         collision_mesh: folder.join(filename),
         scale: Vector::new(s[0] as f32, s[1] as f32, s[2] as f32),
         rotation: Rotation::from_rotation_z(rpy[2] as f32)

@@ -1,6 +1,8 @@
 //! The everyday-object catalog: embedded shapes and the mesh collection, split, randomization, shape features.
 //!
-//! - [`ObjectsConfig`] — the `[objects]` config section (source, lists, split, randomization, disturbance).
+//! - [`ObjectsConfig`] — the `[objects]` config section (source, lists, split, origin, randomization, disturbance).
+//! - [`ObjectOrigin`] — which point the object's body frame sits at (the model's own origin or its bounding-box
+//!   centre) and where its centre of mass is.
 //! - [`ObjectCatalog::load`] — builds or loads the 20 objects: collider [`SharedShape`](rapier3d::geometry::SharedShape),
 //!   extents, [`ShapeClass`], 2-D feature; [`ObjectCatalog::assign_objects`] for META training.
 //! - [`CatalogObject::colliders`] + [`ObjectsConfig::body_builder`] — one rapier collider per convex piece on one
@@ -17,6 +19,7 @@ mod fast_hull;
 mod features;
 mod geometry;
 mod mesh;
+mod origin;
 mod pca;
 mod randomization;
 mod table;
@@ -35,6 +38,7 @@ pub use features::{
 };
 pub use geometry::{SurfaceMesh, hulls, shape_from_hulls, surface_of_hulls, triangle_area};
 pub use mesh::{UrdfInfo, load_model_pieces, models_root, parse_obj_pieces, read_urdf};
+pub use origin::ObjectOrigin;
 pub use pca::{Pca, kmeans, symmetric_eigen};
 pub use randomization::{
     MassInertia, ObjectParams, ObservationDisturbance, authors_map, authors_mass_inertia,
