@@ -226,6 +226,13 @@ fn draw_scene<DB: DrawingBackend>(
         ))
         .map_err(err)?;
     }
+    // The object's reference point (`env.objects.origin`): the point the reward measures from the goal.
+    root.draw(&Circle::new(
+        px(view.project(scene.object_pos)),
+        4,
+        BLACK.filled(),
+    ))
+    .map_err(err)?;
     let title = format!(
         "{title} - {} view - goal: red circle with its x/y/z axes (red/green/blue)",
         view.name
@@ -236,8 +243,9 @@ fn draw_scene<DB: DrawingBackend>(
         ("sans-serif", 18).into_font().color(&BLACK),
     ))
     .map_err(err)?;
-    let legend = "blue: thrower (hand 0), orange: catcher (hand 1), green: object; 1 m = "
-        .to_string()
+    let legend =
+        "blue: thrower (hand 0), orange: catcher (hand 1), green: object (black dot: its reference point); 1 m = "
+            .to_string()
         + &format!("{scale:.0} px");
     root.draw(&Text::new(
         legend,

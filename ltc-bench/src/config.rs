@@ -297,6 +297,8 @@ pub fn changed_keys(
 pub const LEGACY_VALUES: &[(&str, &str)] = &[
     // Before it, the object's mass and inertia were drawn uniformly at every reset.
     ("env.objects.randomization.mass_distribution", "\"uniform\""),
+    // Before it, the object's body frame and centre of mass sat at its bounding-box centre and centroid.
+    ("env.objects.origin", "\"bbox_centre\""),
 ];
 
 /// Whether `table` (a parsed experiment file) holds the dotted `key`.
@@ -485,42 +487,58 @@ mod tests {
         assert_eq!(c.len(), 1, "{c:?}");
     }
 
-    /// The resolved TOML of a default experiment on env `id`, as a run written before `mass_distribution` has it.
+    /// The resolved TOML of a default experiment on env `id`, as a run written before every key of
+    /// [`LEGACY_VALUES`] has it.
     fn legacy_resolved(id: &str) -> String {
         let mut cfg = ExperimentConfig::default();
         cfg.env.id = id.into();
         let text = to_toml(&cfg);
-        let old: String = text
-            .lines()
-            .filter(|l| !l.starts_with("mass_distribution ="))
+        let leaf = |key: &str| format!("{} =", key.rsplit('.').next().unwrap_or(key));
+        for (key, _) in LEGACY_VALUES {
+            assert_eq!(
+                text.matches(&format!("\n{}", leaf(key))).count(),
+                1,
+                "{key} once in the text"
+            );
+        }
+        text.lines()
+            .filter(|l| !LEGACY_VALUES.iter().any(|(k, _)| l.starts_with(&leaf(k))))
             .map(|l| format!("{l}\n"))
-            .collect();
-        assert_ne!(old, text, "the key was in the text");
-        old
+            .collect()
+    }
+
+    /// A config with the legacy values of [`LEGACY_VALUES`] on env `id`.
+    fn legacy_config(id: &str) -> ExperimentConfig {
+        let mut cfg = ExperimentConfig::default();
+        cfg.env.id = id.into();
+        cfg.env.objects.randomization.mass_distribution =
+            ltc_envs::objects::MassDistribution::Uniform;
+        cfg.env.objects.origin = ltc_envs::objects::ObjectOrigin::BboxCentre;
+        cfg
     }
 
     #[test]
     fn a_resolved_config_without_a_later_key_takes_its_legacy_value() {
-        let key = "env.objects.randomization.mass_distribution";
         let old = parse_resolved(&legacy_resolved("underarm")).expect("parse");
         let mut now = ExperimentConfig::default();
         now.env.id = "underarm".into();
         assert_eq!(
             changed_keys(&old, &now, &[]),
-            [format!("{key}: \"uniform\" → \"authors\"")]
+            [
+                "env.objects.origin: \"bbox_centre\" → \"model\"",
+                "env.objects.randomization.mass_distribution: \"uniform\" → \"authors\"",
+            ]
         );
-        now.env.objects.randomization.mass_distribution =
-            ltc_envs::objects::MassDistribution::Uniform;
+        let legacy = legacy_config("underarm");
         assert!(
-            changed_keys(&old, &now, &[]).is_empty(),
+            changed_keys(&old, &legacy, &[]).is_empty(),
             "--set continues it"
         );
         // Present in the text: as written.
-        let text = to_toml(&now);
+        let text = to_toml(&legacy);
         assert!(text.contains("mass_distribution = \"uniform\""), "{text}");
-        assert_eq!(parse_resolved(&text).expect("parse"), now);
-        now.env.objects.randomization.mass_distribution =
-            ltc_envs::objects::MassDistribution::Authors;
+        assert!(text.contains("origin = \"bbox_centre\""), "{text}");
+        assert_eq!(parse_resolved(&text).expect("parse"), legacy);
         assert_eq!(parse_resolved(&to_toml(&now)).expect("parse"), now);
         // A Pendulum run does not read [env.objects]: nothing filled in, it resumes as before.
         let old = parse_resolved(&legacy_resolved("pendulum")).expect("parse");
@@ -529,53 +547,58 @@ mod tests {
 
     #[test]
     fn a_run_folders_resolved_config_loads_with_its_legacy_values() {
-        use ltc_envs::objects::MassDistribution;
+        use ltc_envs::objects::{MassDistribution, ObjectOrigin};
         let text = legacy_resolved("underarm")
             .replace("num_envs = 8\n", "num_envs = 9\n")
             .replace("num_envs = 4\n", "num_envs = 9\n");
         let p = write("legacy.resolved.toml", &text);
-        let old = load_resolved(&p, &[]).expect("load");
+        let objects = |c: ExperimentConfig| {
+            let o = c.env.objects;
+            (o.randomization.mass_distribution, o.origin)
+        };
         assert_eq!(
-            old.env.objects.randomization.mass_distribution,
-            MassDistribution::Uniform,
+            objects(load_resolved(&p, &[]).expect("load")),
+            (MassDistribution::Uniform, ObjectOrigin::BboxCentre),
             "eval and replay see the env the run trained in"
         );
-        let fresh = load(&p, &[]).expect("load");
         assert_eq!(
-            fresh.env.objects.randomization.mass_distribution,
-            MassDistribution::Authors,
+            objects(load(&p, &[]).expect("load")),
+            (MassDistribution::Authors, ObjectOrigin::Model),
             "an experiment file takes today's default"
         );
-        let set = load_resolved(
-            &p,
-            &["env.objects.randomization.mass_distribution=\"authors\"".into()],
-        )
-        .expect("load");
+        let sets = [
+            "env.objects.randomization.mass_distribution=\"authors\"".into(),
+            "env.objects.origin=\"model\"".into(),
+        ];
         assert_eq!(
-            set.env.objects.randomization.mass_distribution,
-            MassDistribution::Authors,
+            objects(load_resolved(&p, &sets).expect("load")),
+            (MassDistribution::Authors, ObjectOrigin::Model),
             "--set still wins"
         );
     }
 
     #[test]
-    fn a_bad_mass_distribution_names_the_key_and_the_values() {
-        let p = write("mass.toml", &format!("{REQUIRED}[algo]\n"));
-        let e = load(
-            &p,
-            &[
-                "env.id=\"underarm\"".into(),
-                "env.objects.randomization.mass_distribution=\"normal\"".into(),
-            ],
-        )
-        .expect_err("unknown value")
-        .to_string();
-        assert!(
-            e.contains("env.objects.randomization.mass_distribution")
-                && e.contains("authors")
-                && e.contains("uniform"),
-            "{e}"
-        );
+    fn a_bad_legacy_key_value_names_the_key_and_the_values() {
+        let p = write("legacy-values.toml", &format!("{REQUIRED}[algo]\n"));
+        for (key, bad, allowed) in [
+            (
+                "env.objects.randomization.mass_distribution",
+                "normal",
+                ["authors", "uniform"],
+            ),
+            ("env.objects.origin", "centre", ["model", "bbox_centre"]),
+        ] {
+            let e = load(
+                &p,
+                &["env.id=\"underarm\"".into(), format!("{key}=\"{bad}\"")],
+            )
+            .expect_err("unknown value")
+            .to_string();
+            assert!(
+                e.contains(key) && allowed.iter().all(|a| e.contains(a)),
+                "{e}"
+            );
+        }
     }
 
     #[test]
