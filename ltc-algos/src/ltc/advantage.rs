@@ -14,6 +14,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ppo::mean_std;
+
 use ltc_core::{
     AdvantageEstimator, Advantages, CoreError, CoreResult, EstimatorEntry, EstimatorParams,
     RolloutView, gae,
@@ -220,18 +222,6 @@ fn parts(view: &RolloutView<'_>, p: &LtcAdvantageParams) -> CoreResult<Parts> {
         .then(|| intrinsic_advantages(view, p.intrinsic_k))
         .transpose()?;
     Ok((a_l, a_i))
-}
-
-/// Mean and (population) standard deviation.
-fn mean_std(x: &[f32]) -> (f64, f64) {
-    let n = x.len().max(1) as f64;
-    let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let var = x
-        .iter()
-        .map(|&v| (f64::from(v) - mean).powi(2))
-        .sum::<f64>()
-        / n;
-    (mean, var.sqrt())
 }
 
 /// `β1 · A_GAE + β2 · A_L + β3 · A_I` (an absent part counts as zero), A_L and A_I first rescaled per

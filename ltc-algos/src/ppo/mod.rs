@@ -27,7 +27,7 @@ pub use loss::{
     gaussian_log_probs, ppo_loss, value_loss,
 };
 pub use policy::{ActorCritic, HALF_LN_2PI};
-pub(crate) use update::{estimator_params, gather_into, normalize};
+pub(crate) use update::{estimator_params, gather_into, mean_std, normalize};
 
 use std::path::Path;
 

@@ -18,8 +18,8 @@ pub(crate) fn gather_into(out: &mut Vec<f32>, data: &[f32], width: usize, idx: &
     }
 }
 
-/// Mean and standard deviation normalisation in place.
-pub(crate) fn normalize(x: &mut [f32]) {
+/// Mean and (population) standard deviation, in f64.
+pub(crate) fn mean_std(x: &[f32]) -> (f64, f64) {
     let n = x.len().max(1) as f64;
     let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
     let var = x
@@ -27,7 +27,13 @@ pub(crate) fn normalize(x: &mut [f32]) {
         .map(|&v| (f64::from(v) - mean).powi(2))
         .sum::<f64>()
         / n;
-    let std = var.sqrt() + 1e-8;
+    (mean, var.sqrt())
+}
+
+/// Mean and standard deviation normalisation in place.
+pub(crate) fn normalize(x: &mut [f32]) {
+    let (mean, std) = mean_std(x);
+    let std = std + 1e-8;
     x.iter_mut()
         .for_each(|v| *v = ((f64::from(*v) - mean) / std) as f32);
 }
