@@ -151,21 +151,19 @@ fn lyapunov_term_without_its_signal_is_an_error() {
 }
 
 /// A three-step rollout with Lyapunov signals, for the scaling and statistics tests.
-fn three_steps() -> [Vec<f32>; 7] {
+fn three_steps() -> [Vec<f32>; 5] {
     [
         vec![1.0, 0.0, 0.5], // rewards
         vec![2.0, 1.0, 0.0], // values
         vec![1.0, 0.0, 3.0], // next values
         vec![4.0, 1.0, 2.0], // V_L
         vec![3.9, 2.0, 1.0], // V_L next
-        vec![0.0; 3],        // unused
-        vec![0.0; 3],        // unused
     ]
 }
 
 #[test]
 fn gae_std_scaling_gives_each_part_gae_spread_before_the_mix() {
-    let [r, v, nv, vl, vln, ..] = three_steps();
+    let [r, v, nv, vl, vln] = three_steps();
     let (te, tr) = ([false; 3], [false; 3]);
     let extras: [(&str, &[f32]); 2] = [(EXTRA_LYAPUNOV, &vl), (EXTRA_LYAPUNOV_NEXT, &vln)];
     let view = view(&r, &v, &nv, &te, &tr, &extras);
@@ -216,7 +214,7 @@ fn gae_std_scaling_gives_each_part_gae_spread_before_the_mix() {
 
 #[test]
 fn part_stats_report_each_terms_spread_and_the_mix_correlation() {
-    let [r, v, nv, vl, vln, ..] = three_steps();
+    let [r, v, nv, vl, vln] = three_steps();
     let (te, tr) = ([false; 3], [false; 3]);
     let extras: [(&str, &[f32]); 2] = [(EXTRA_LYAPUNOV, &vl), (EXTRA_LYAPUNOV_NEXT, &vln)];
     let view = view(&r, &v, &nv, &te, &tr, &extras);

@@ -255,8 +255,8 @@ fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<C
 impl ObjectCatalog {
     /// Validates `cfg`, builds (embedded) or loads (dir) every object of `cfg.train` and `cfg.test` in the object
     /// frame of `cfg.origin`, samples `cfg.feature_points` surface points per object (stream
-    /// `object-surface/<name>` of `cfg.feature_seed`) and fits the shape features with the [`GeometricDescriptor`] (PCA on `cfg.train`, so an object's feature depends
-    /// on the training list).
+    /// `object-surface/<name>` of `cfg.feature_seed`) and fits the shape features with the [`GeometricDescriptor`]
+    /// (PCA on `cfg.train`, so an object's feature depends on the training list).
     pub fn load(cfg: &ObjectsConfig) -> ObjectResult<ObjectCatalog> {
         Self::load_with_encoder(cfg, &GeometricDescriptor::default())
     }
