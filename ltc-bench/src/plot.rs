@@ -65,14 +65,19 @@ pub fn read_series(csv_path: &Path, label: &str) -> Result<Series> {
     Ok(out)
 }
 
-/// The series colours, in order.
-pub const COLORS: [RGBColor; 6] = [
+/// The series colours, in order: the ten of matplotlib's default cycle ("tab10"), so that a results folder with
+/// up to ten variants draws each in its own colour.
+pub const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
 /// Draws training (lines) and evaluation (dots) returns of several series into a PNG at `out`, atomically.

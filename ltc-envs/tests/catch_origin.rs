@@ -4,7 +4,7 @@
 //! made before the key existed, bit for bit.
 
 use ltc_core::{Env, rng_for};
-use ltc_envs::catch::{ACT_DIM, CatchConfig, CatchEnv, Task, build_catch_env};
+use ltc_envs::catch::{ACT_DIM, CatchConfig, CatchEnv, Task, build_catch_env, pose_reward};
 use ltc_envs::hand::HandConfig;
 use ltc_envs::objects::{
     OBJECT_SPECS, ObjectOrigin, ObjectSource, ObjectsConfig, RandomizationConfig, SplitSelection,
@@ -255,10 +255,21 @@ fn dropped_on_underarm(objects: &ObjectsConfig, index: usize, face: Vector) -> (
     (flag == 1.0, d)
 }
 
+/// The control steps an object must rest at `d` from `task`'s goal, at rotation distance `rot`, for its pose reward
+/// alone to reach the success threshold.
+fn steps_at_rest(task: Task, d: f32, rot: f32) -> usize {
+    let p = CatchConfig::for_task(task).resolved();
+    let per_step = pose_reward(d, rot, p.reward_k, p.dist_scale);
+    (p.return_threshold / per_step).ceil() as usize
+}
+
 /// Placed resting on the catcher's palm ([`placed_on_palm`]) on the most favourable of the six faces of its
 /// bounding box, every object's reference point is within the success distance of the goal, except where
 /// [`out_of_reach`] (beyond it for every face). Under `bbox_centre` the Underarm apple's is 38 mm from it (the
-/// defect).
+/// defect). The paper's metric (the return threshold) stays reachable everywhere: resting there in the goal's
+/// orientation for two thirds of the episode clears it. The report gives the steps at rest it needs in the goal's
+/// orientation and in the worst one (π away); on Abreast and Abreastin45, whose goal lies behind the palm, the worst
+/// orientation needs 48–77 of the 100 steps (`docs/physics.md`).
 #[test]
 fn an_object_resting_on_the_catchers_palm_is_within_the_success_distance() {
     let cfg = objects(ObjectOrigin::Model);
@@ -280,8 +291,18 @@ fn an_object_resting_on_the_catchers_palm_is_within_the_success_distance() {
     for task in Task::ALL {
         for (index, spec) in OBJECT_SPECS.iter().enumerate() {
             let (d, k) = best(&env(task, index, &cfg));
-            let row = format!("{} {}: {:.1} mm (face {k})", task.id(), spec.name, d * 1e3);
-            if (d < tolerance) == out_of_reach(task, spec.name) {
+            let (aligned, worst) = (
+                steps_at_rest(task, d, 0.0),
+                steps_at_rest(task, d, std::f32::consts::PI),
+            );
+            let row = format!(
+                "{} {}: {:.1} mm (face {k}); steps at rest to reach the threshold: {aligned} aligned, {worst} worst",
+                task.id(),
+                spec.name,
+                d * 1e3
+            );
+            let horizon = CatchConfig::for_task(task).episode_length;
+            if (d < tolerance) == out_of_reach(task, spec.name) || aligned > 2 * horizon / 3 {
                 bad.push(row.clone());
             }
             report.push(row);
@@ -290,7 +311,7 @@ fn an_object_resting_on_the_catchers_palm_is_within_the_success_distance() {
     eprintln!("{}", report.join("\n"));
     assert!(
         bad.is_empty(),
-        "against the {tolerance} m success distance: {bad:?}"
+        "against the {tolerance} m success distance or the return threshold: {bad:?}"
     );
     let (d, _) = best(&env(Task::Underarm, 0, &objects(ObjectOrigin::BboxCentre)));
     assert!(
