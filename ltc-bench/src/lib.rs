@@ -9,6 +9,7 @@
 mod bench;
 mod cmd_bench_train;
 mod cmd_catch;
+mod cmd_compare;
 mod cmd_eval;
 mod cmd_hand;
 mod cmd_objects;
@@ -50,6 +51,8 @@ enum Command {
     Run(run::RunArgs),
     /// Rescan a results folder and write `report.md`: success beside the paper's numbers, and which orderings hold.
     Report(cmd_report::ReportArgs),
+    /// Experiments from different folders side by side: learning curves, success bars and an evaluation table.
+    Compare(cmd_compare::CompareArgs),
     /// Write a Slurm array script for a grid file (one array task per cell).
     Slurm(cmd_slurm::SlurmArgs),
     /// Check an experiment or grid file (every cell): prints `ok`, or the error and exits with 2.
@@ -123,6 +126,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Slurm(a) => Some(&a.out),
         Command::Render(a) => Some(&a.out),
         Command::Objects(a) => a.out.as_ref(),
+        Command::Compare(a) => Some(&a.out),
         _ => None,
     };
     if let Some(out) = out {
@@ -142,6 +146,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::List => list(),
         Command::Report(a) => cmd_report::run_report(&a),
+        Command::Compare(a) => cmd_compare::run_compare(&a),
         Command::Slurm(a) => cmd_slurm::run_slurm(&a),
         Command::Eval(a) => cmd_eval::run_eval(&a),
         Command::Bench(BenchCommand::PpoPendulum(a)) => {

@@ -158,6 +158,11 @@ pub fn bands(root: &Path, rows: &[RunRow]) -> Result<Vec<(String, Vec<Band>)>> {
 
 /// Writes `learning_curves.png`, `learning_curves_wall.png` and `success.png` into `root`.
 pub fn figures(root: &Path, title: &str, rows: &[RunRow]) -> Result<()> {
+    figures_to(root, root, title, rows)
+}
+
+/// [`figures`] for runs whose `run` paths are relative to `root`, written into `out`.
+pub fn figures_to(root: &Path, out: &Path, title: &str, rows: &[RunRow]) -> Result<()> {
     if rows.is_empty() {
         return Ok(());
     }
@@ -166,15 +171,15 @@ pub fn figures(root: &Path, title: &str, rows: &[RunRow]) -> Result<()> {
         &panels,
         title,
         Axis::Steps,
-        &root.join("learning_curves.png"),
+        &out.join("learning_curves.png"),
     )?;
     curves(
         &panels,
         title,
         Axis::Hours,
-        &root.join("learning_curves_wall.png"),
+        &out.join("learning_curves_wall.png"),
     )?;
-    success(rows, title, &root.join("success.png"))
+    success(rows, title, &out.join("success.png"))
 }
 
 fn grid_shape(n: usize) -> (usize, usize) {
