@@ -225,6 +225,11 @@ pub fn run_one(
         write_replay(cfg, &dir, seed)?;
         return Ok(m);
     }
+    if let Some(s) = &resumed
+        && s.final_eval.is_some()
+    {
+        set_aside_final_products(&dir, s.env_steps)?;
+    }
     write_atomic(
         &dir.join("config.resolved.toml"),
         config::to_toml(cfg).as_bytes(),
@@ -308,6 +313,26 @@ pub fn run_one(
         &dir.join("learning_curve.png"),
     )?;
     Ok(m)
+}
+
+/// A finished run continued under a larger budget (`--allow-budget-change`): its `eval.csv` and `replay.gif` show
+/// the old final policy, so they are renamed to `eval.<steps>.csv` and `replay.<steps>.gif` (`steps` where it
+/// finished) and made anew for the new final policy, instead of standing beside it as if they were its own.
+fn set_aside_final_products(dir: &Path, steps: u64) -> Result<()> {
+    for (name, stem, ext) in [
+        (protocol::EVAL_CSV, "eval", "csv"),
+        (crate::replay::RUN_GIF, "replay", "gif"),
+    ] {
+        let from = dir.join(name);
+        if from.is_file() {
+            let to = dir.join(format!("{stem}.{steps}.{ext}"));
+            std::fs::rename(&from, &to)
+                .with_context(|| format!("renaming {} to {}", from.display(), to.display()))?;
+            tracing::info!(from = %from.display(), to = %to.display(),
+                "the finished run continues: its final products are kept under their step");
+        }
+    }
+    Ok(())
 }
 
 /// `protocol.replay`: the run's `replay.gif`, unless it is there already.

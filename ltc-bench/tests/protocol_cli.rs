@@ -93,5 +93,25 @@ fn a_catch_run_writes_its_protocol_rows_and_later_runs_add_rows_without_losing_a
         md.contains("| 80.47 |"),
         "the paper's META test number: {md}"
     );
+
+    // Continued under a larger budget, the finished run's rows and replay (the old policy's) are kept under their
+    // step, and the new final policy gets its own: the config's 13 rows, none of the old policy's train rows.
+    let gif = std::fs::read(dir.join("replay.gif")).expect("replay.gif");
+    let more = [&sets[..], &["train.total_env_steps=1152"]].concat();
+    let mut flags: Vec<&str> = more.iter().flat_map(|s| ["--set", *s]).collect();
+    flags.push("--allow-budget-change");
+    let o = common::run_with_flags("configs/catch_underarm_ppo.toml", &out, &flags);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let old = std::fs::read_to_string(dir.join("eval.576.csv")).expect("eval.576.csv");
+    assert_eq!(old.lines().skip(1).collect::<Vec<_>>(), third);
+    assert_eq!(
+        std::fs::read(dir.join("replay.576.gif")).expect("old gif"),
+        gif
+    );
+    let fourth = rows(&dir);
+    assert_eq!(fourth.len(), 13, "{fourth:?}");
+    assert!(fourth.iter().all(|r| r.starts_with("test,")), "{fourth:?}");
+    assert_ne!(&fourth[..12], &first[..], "evaluated anew");
+    assert!(dir.join("replay.gif").is_file());
     std::fs::remove_dir_all(&out).ok();
 }
