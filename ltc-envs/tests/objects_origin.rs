@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use ltc_envs::objects::{
-    OBJECT_SPECS, ObjectCatalog, ObjectOrigin, ObjectParams, ObjectSource, ObjectsConfig,
-    RandomizationConfig, SplitSelection, read_urdf,
+    CentreOfMass, OBJECT_SPECS, ObjectCatalog, ObjectOrigin, ObjectParams, ObjectSource,
+    ObjectsConfig, RandomizationConfig, SplitSelection, read_urdf,
 };
 use rapier3d::math::Vector;
 
@@ -17,6 +17,14 @@ const COLLECTION: &str = concat!(
 );
 
 fn catalog(source: ObjectSource, origin: ObjectOrigin) -> ObjectCatalog {
+    catalog_with(source, origin, None)
+}
+
+fn catalog_with(
+    source: ObjectSource,
+    origin: ObjectOrigin,
+    centre_of_mass: Option<CentreOfMass>,
+) -> ObjectCatalog {
     let dir = PathBuf::from(COLLECTION);
     assert!(
         dir.join("models").is_dir(),
@@ -27,6 +35,7 @@ fn catalog(source: ObjectSource, origin: ObjectOrigin) -> ObjectCatalog {
         source,
         dir,
         origin,
+        centre_of_mass,
         split: SplitSelection::All,
         ..ObjectsConfig::default()
     };
@@ -114,6 +123,72 @@ fn bbox_centre_keeps_every_object_centred() {
             );
         }
     }
+}
+
+/// `centre_of_mass` moves the centre of mass and nothing else: `shape` puts it at the shape's centroid under
+/// either origin (for the apple 35 mm above its model origin), `urdf` at the URDF inertial origin (the link
+/// origin, so under `bbox_centre` at minus the bounding-box centre); the shapes stay where `origin` puts them.
+#[test]
+fn centre_of_mass_is_chosen_apart_from_the_origin() {
+    for source in [ObjectSource::Embedded, ObjectSource::Dir] {
+        for origin in [ObjectOrigin::Model, ObjectOrigin::BboxCentre] {
+            let plain = catalog(source, origin);
+            let shape = catalog_with(source, origin, Some(CentreOfMass::Shape));
+            let urdf = catalog_with(source, origin, Some(CentreOfMass::Urdf));
+            for o in plain.objects() {
+                let (s, u) = (
+                    shape.get(&o.name).expect("shape"),
+                    urdf.get(&o.name).expect("urdf"),
+                );
+                assert_eq!(
+                    (s.bbox_centre, u.bbox_centre),
+                    (o.bbox_centre, o.bbox_centre)
+                );
+                let centroid = o.shape.mass_properties(1000.0).local_com;
+                assert_eq!(
+                    s.nominal_mass_properties().local_com,
+                    centroid,
+                    "{}",
+                    o.name
+                );
+                let want = match origin {
+                    ObjectOrigin::Model => Vector::ZERO,
+                    ObjectOrigin::BboxCentre => -Vector::from_array(spec_centre(&o.name)),
+                };
+                let got = u.nominal_mass_properties().local_com;
+                assert!(
+                    (got - want).abs().max_element() < 1e-4,
+                    "{}: {got:?} vs {want:?}",
+                    o.name
+                );
+                let unset = o.nominal_mass_properties().local_com;
+                assert_eq!(
+                    unset,
+                    if origin == ObjectOrigin::Model {
+                        got
+                    } else {
+                        centroid
+                    },
+                    "{}: unset follows the origin",
+                    o.name
+                );
+            }
+            let apple = shape
+                .get("apple")
+                .expect("apple")
+                .nominal_mass_properties()
+                .local_com;
+            if origin == ObjectOrigin::Model {
+                assert!((apple.z - 0.035).abs() < 3e-3, "apple centroid {apple:?}");
+            }
+        }
+    }
+}
+
+/// The table's bounding-box centre of `name`, metres, in the model's frame.
+fn spec_centre(name: &str) -> [f32; 3] {
+    let s = OBJECT_SPECS.iter().find(|s| s.name == name).expect("spec");
+    (Vector::from_array(s.bbox_centre_mm) * 1e-3).to_array()
 }
 
 /// A scaled instance scales the offset: the colliders' bounding-box centre is `scale ×` the scale-1 centre, and

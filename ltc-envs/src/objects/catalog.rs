@@ -21,7 +21,7 @@ use super::features::{
 };
 use super::geometry::{bounds, hulls, recentre, shape_from_hulls, surface_of_hulls};
 use super::mesh::load_model_pieces;
-use super::origin::{ObjectOrigin, centred_to_model_frame};
+use super::origin::{CentreOfMass, ObjectOrigin, centred_to_model_frame};
 use super::randomization::ObjectParams;
 use super::table::{Split, find_spec, known_names};
 
@@ -162,9 +162,10 @@ struct Pieces {
     model: &'static str,
     /// Collision-mesh path (mesh source only).
     path: Option<PathBuf>,
-    /// Under `origin = "model"`: the bounding-box centre in the model's frame and the centre of mass there (the
-    /// URDF `<inertial><origin>`); `None` for `bbox_centre`.
-    model_frame: Option<(Vector, Vector)>,
+    /// Under `origin = "model"`: the bounding-box centre in the model's frame; `None` for `bbox_centre`.
+    model_frame: Option<Vector>,
+    /// The bounding-box centre and the URDF `<inertial><origin>`, both in the model's frame.
+    urdf_frame: (Vector, Vector),
 }
 
 /// The pieces of object `name`, centred at their bounding box: the embedded ones as built, a mesh's moved by its
@@ -187,7 +188,8 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
                 capsules,
                 model: spec.model,
                 path: None,
-                model_frame: model.then_some((centre, Vector::ZERO)),
+                model_frame: model.then_some(centre),
+                urdf_frame: (centre, Vector::ZERO),
             }
         }
         ObjectSource::Dir => {
@@ -198,7 +200,8 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
                 points,
                 model: spec.model,
                 path: Some(info.collision_mesh),
-                model_frame: model.then_some((centre, info.inertial_origin)),
+                model_frame: model.then_some(centre),
+                urdf_frame: (centre, info.inertial_origin),
             }
         }
     })
@@ -220,7 +223,7 @@ fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<C
             surface_points.len()
         )));
     }
-    if let Some((centre, _)) = pieces.model_frame {
+    if let Some(centre) = pieces.model_frame {
         centred_to_model_frame(&mut pieces.points, &mut pieces.capsules, centre);
         hs = hulls(name, &pieces.points)?;
     }
@@ -228,8 +231,13 @@ fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<C
     let (lo, hi) = bounds(&hull_points);
     let shape = shape_from_hulls(&hs);
     let mut nominal_mass = shape.mass_properties(NOMINAL_DENSITY);
-    if let Some((_, com)) = pieces.model_frame {
-        nominal_mass.local_com = com;
+    let com = cfg
+        .centre_of_mass
+        .unwrap_or(CentreOfMass::following(cfg.origin));
+    if com == CentreOfMass::Urdf {
+        // The URDF inertial origin in the body's frame: the model's, or the bounding-box-centred one.
+        let (centre, inertial) = pieces.urdf_frame;
+        nominal_mass.local_com = inertial - pieces.model_frame.map_or(centre, |_| Vector::ZERO);
     }
     Ok(CatalogObject {
         name: name.to_string(),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use ltc_core::{ConfigError, check_range};
 use serde::{Deserialize, Serialize};
 
-use super::origin::ObjectOrigin;
+use super::origin::{CentreOfMass, ObjectOrigin};
 use super::table::{Split, default_names, find_spec, known_names};
 
 /// Where the collision shapes come from.
@@ -203,6 +203,11 @@ pub struct ObjectsConfig {
     /// it) or `bbox_centre` (the bounding-box centre and the shape's centroid, the env before this key). See
     /// [`ObjectOrigin`].
     pub origin: ObjectOrigin,
+    /// Where the centre of mass sits: `urdf` (the URDF `<inertial><origin>`) or `shape` (the collision shape's
+    /// uniform-density centroid); unset (the default), it follows `origin` (`model` → `urdf`, `bbox_centre` →
+    /// `shape`), so runs written before the key resume unchanged. See [`CentreOfMass`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub centre_of_mass: Option<CentreOfMass>,
     /// Surface points sampled per object for the shape feature.
     pub feature_points: usize,
     /// Seed of the surface-point sampling (the feature is a fixed prior, not a per-run quantity).
@@ -230,6 +235,7 @@ impl Default for ObjectsConfig {
             only: Vec::new(),
             envs_per_object: 0,
             origin: ObjectOrigin::Model,
+            centre_of_mass: None,
             feature_points: 2048,
             feature_seed: 0,
             randomization: RandomizationConfig::default(),

@@ -38,7 +38,7 @@ pub use features::{
 };
 pub use geometry::{SurfaceMesh, hulls, shape_from_hulls, surface_of_hulls, triangle_area};
 pub use mesh::{UrdfInfo, load_model_pieces, models_root, parse_obj_pieces, read_urdf};
-pub use origin::ObjectOrigin;
+pub use origin::{CentreOfMass, ObjectOrigin};
 pub use pca::{Pca, kmeans, symmetric_eigen};
 pub use randomization::{
     MassInertia, ObjectParams, ObservationDisturbance, authors_map, authors_mass_inertia,

@@ -44,6 +44,30 @@ impl ObjectOrigin {
     }
 }
 
+/// `env.objects.centre_of_mass`: where the object's centre of mass sits, apart from its reference point
+/// ([`ObjectOrigin`]). Unset, it follows `origin` (`model` → `urdf`, `bbox_centre` → `shape`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CentreOfMass {
+    /// The URDF `<inertial><origin>` (the link origin in all 20 models), as IsaacGym takes it without
+    /// `AssetOptions.override_com`. For the fruits that is their bottom; for the pear, peach and lemon a point
+    /// 14–20 mm outside the mesh.
+    Urdf,
+    /// The collision shape's uniform-density centroid, as IsaacGym computes it with `override_com` (and as a solid
+    /// object of uniform density has it).
+    Shape,
+}
+
+impl CentreOfMass {
+    /// What an unset `centre_of_mass` means under `origin`.
+    pub fn following(origin: ObjectOrigin) -> Self {
+        match origin {
+            ObjectOrigin::Model => CentreOfMass::Urdf,
+            ObjectOrigin::BboxCentre => CentreOfMass::Shape,
+        }
+    }
+}
+
 /// Moves pieces (and their capsules) built centred at their bounding box into the model's frame, in which the
 /// bounding-box centre is `bbox_centre` (metres).
 pub(super) fn centred_to_model_frame(
