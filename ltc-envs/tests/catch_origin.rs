@@ -330,7 +330,15 @@ fn an_object_resting_on_the_catchers_palm_is_within_the_success_distance() {
 
 /// FNV-1a of every observation and reward of a 40-step seeded random-action rollout of each selected object.
 fn fingerprint(task: Task, objects: &ObjectsConfig) -> u64 {
-    let cfg = CatchConfig::for_task(task);
+    let mut cfg = CatchConfig::for_task(task);
+    // The reward's dist_scale of these three tasks rose after the recording (`Task::params`, the mid-air
+    // hand-over rule); the recorded value keeps the fingerprint a check of the geometry.
+    cfg.reward.dist_scale = match task {
+        Task::Overarm => Some(40.0),
+        Task::Overarmout45 => Some(30.0),
+        Task::Overarmrightleft45 => Some(20.0),
+        _ => None,
+    };
     let n = objects.selected_names().len();
     let mut h = 0xcbf2_9ce4_8422_2325_u64;
     let mut fnv = |bits: u32| h = (h ^ u64::from(bits)).wrapping_mul(0x0100_0000_01b3);

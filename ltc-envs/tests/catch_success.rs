@@ -1,9 +1,10 @@
 //! The paper's success threshold (episode return ≥ 15; 20 for Under2Overarm) needs a catch, on every task: an
-//! episode of zero actions and an episode where the thrower holds the object stay below it, while an object resting
-//! at the goal for the last third of the episode clears it. Returns are computed with the env's reward function
+//! episode of zero actions, an episode where the thrower holds the object and one where the object is held halfway
+//! to the goal for two thirds of it (a mid-air hand-over) stay below it, while an object resting at the goal for the
+//! last third of the episode clears it. Returns are computed with the env's reward function
 //! ([`reward_terms`], constants from [`CatchConfig::reward_params`]) on recorded or constructed trajectories,
-//! bounded over the goal orientation: the zero-action and held episodes with a rotation distance of 0 (the most
-//! they can earn), the resting object with a rotation distance of π (the least).
+//! bounded over the goal orientation: the zero-action, held and halfway episodes with a rotation distance of 0 (the
+//! most they can earn), the resting object with a rotation distance of π (the least).
 
 use ltc_envs::catch::{CatchConfig, CatchEnv, RewardInputs, Task, build_catch_env, reward_terms};
 use ltc_envs::hand::HandConfig;
@@ -106,12 +107,16 @@ fn success_by_return_needs_a_catch_on_every_task() {
         let mut caught = vec![p.goal + Vector::new(0.0, 0.0, 1.0e3); n - n / 3];
         caught.extend(vec![p.goal + Vector::new(0.01, 0.0, 0.0); n / 3]);
         let catch = episode_return(&cfg, &caught, None, true);
+        // Handed over in mid-air: the first third earns nothing, then the object is held halfway to the goal.
+        let mut handed = vec![p.goal + Vector::new(0.0, 0.0, 1.0e3); n / 3];
+        handed.extend(vec![(p.object_start + p.goal) * 0.5; n - n / 3]);
+        let halfway = episode_return(&cfg, &handed, None, false);
         rows.push(format!(
-            "{:<19} dist_scale {:>4}  zero {zero:6.2}  hold {hold:6.2}  caught {catch:6.2}  threshold {threshold}",
+            "{:<19} dist_scale {:>4}  zero {zero:6.2}  hold {hold:6.2}  halfway {halfway:6.2}  caught {catch:6.2}  threshold {threshold}",
             task.id(),
             p.dist_scale
         ));
-        if !(zero < threshold && hold < threshold && catch >= threshold) {
+        if !(zero < threshold && hold < threshold && halfway < threshold && catch >= threshold) {
             bad.push(task.id());
         }
     }

@@ -92,8 +92,8 @@ impl Default for PhysicsConfig {
 pub struct RewardConfig {
     /// Exponent coefficient k; unset: the task's (0.1 for overarm, under2overarm, overarmout45; 0.2 otherwise).
     pub k: Option<f32>,
-    /// Distance scale; unset: the task's (50; 20 with a vertical thrower; Overarm 40, Overarmout45 30: see
-    /// `Task::params`).
+    /// Distance scale; unset: the task's (50; 20 with a vertical thrower; Overarm 50, Overarmout45 40,
+    /// Overarmrightleft45 30: see `Task::params`).
     pub dist_scale: Option<f32>,
     /// Weight w of the action penalty `w·Σa²` over all 52 actions. Default 0: the authors' code computes the
     /// Bi-DexHands penalty (yaml 0.0002) but never adds it.

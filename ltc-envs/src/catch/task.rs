@@ -208,11 +208,15 @@ impl Task {
     /// (20 with a vertical thrower, like CatchOver2Underarm; 50 otherwise) unless that lets the success threshold be
     /// met without a throw. The rule: an episode in which the thrower just holds the object at its start pose must
     /// earn at most half the threshold even with a perfect orientation (`exp(−k·dist_scale·d)` per step, d the
-    /// start–goal distance); where the family value fails it, the next multiple of 10 that passes is used:
-    /// - Overarm: 40 (k 0.1, d 0.67 m: holding earned 25.6 ≥ 15 at 20, 6.7 at 40);
-    /// - Overarmout45: 30 (k 0.1, d 0.96 m: 14.5 at 20, just under 15; 5.6 at 30);
-    /// - every other task keeps its family's value (holding: Overarm2Abreast 1.5, Under2Overarm 4.5 of 20,
-    ///   Abreast 0.5, Underarm 2.7, Abreastin45 3.0, Overarmrightleft45 5.6).
+    /// start–goal distance); and an object held halfway between start and goal for two thirds of the episode
+    /// (`67·exp(−k·dist_scale·d/2)`, perfect orientation: a hand-over in mid-air, the hands turned towards each other,
+    /// which PPO found on Overarm within 1M steps at dist_scale 40) must stay below the threshold. Where the family
+    /// value fails either, the next multiple of 10 that passes both is used:
+    /// - Overarm: 50 (k 0.1, d 0.67 m: holding earned 25.6 ≥ 15 at 20; halfway 17.5 at 40, 12.5 at 50);
+    /// - Overarmout45: 40 (k 0.1, d 0.96 m: holding 14.5 at 20; halfway 15.9 at 30, 9.8 at 40);
+    /// - Overarmrightleft45: 30 (k 0.2, d 0.72 m: halfway 15.9 at 20, 7.7 at 30);
+    /// - every other task keeps its family's value (halfway: Overarm2Abreast 8.1, Under2Overarm 14.6 of 20,
+    ///   Abreast 3.9, Underarm 10.6, Abreastin45 10.2).
     ///
     /// An object resting within 1 cm of the goal for the last third of an episode, in the worst orientation, still
     /// clears the threshold on every task (≥ 15.9), and zero actions stay far below it (≤ 7.9).
@@ -279,8 +283,8 @@ fn overarm() -> TaskParams {
         [0.0, -0.62, 0.96],
     );
     p.reward_k = 0.1;
-    // Family value 20 would let holding the object score over the threshold (`Task::params`).
-    p.dist_scale = 40.0;
+    // Family value 20 would let holding the object, 40 a mid-air hand-over, score over the threshold (`Task::params`).
+    p.dist_scale = 50.0;
     p.reset = ResetRules {
         z_min: 0.8,
         z_max: Some(1.5),
@@ -385,8 +389,9 @@ fn overarmout45() -> TaskParams {
         [0.0, -0.62, 0.82],
     );
     p.reward_k = 0.1;
-    // Family value 20: holding the object scores just under the threshold (`Task::params`).
-    p.dist_scale = 30.0;
+    // Family value 20: holding the object scores just under the threshold; 30: a mid-air hand-over over it
+    // (`Task::params`).
+    p.dist_scale = 40.0;
     p.bonus_tolerance = Some(0.01);
     p.reset = ResetRules {
         z_min: 0.6,
@@ -429,8 +434,9 @@ fn overarmrightleft45() -> TaskParams {
         Rotation::from_rotation_y(-FRAC_PI_4),
     );
     p.reward_k = 0.2;
-    // Overarm's 40 is not needed with k = 0.2: the family value (`Task::params`).
-    p.dist_scale = 20.0;
+    // With k = 0.2 the family value 20 keeps holding below the threshold, but not a mid-air hand-over
+    // (`Task::params`).
+    p.dist_scale = 30.0;
     p.reset.thrower_drift = drift(DriftPoint::Root, p.thrower.pos, 0.1);
     p.reset.dx_max = Some(0.4);
     p
