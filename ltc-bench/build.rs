@@ -4,7 +4,8 @@
 //!
 //! Output (`cargo:rustc-env`): `LTC_GIT_REVISION` (40 hex digits, or `unknown` when not built from a git
 //! checkout), `LTC_GIT_DIRTY` (`true`/`false`: whether the tracked sources, [`SOURCES`], had uncommitted changes),
-//! `LTC_RUSTC_VERSION` (`rustc -V`), `LTC_BUILD_TARGET`, `LTC_BUILD_PROFILE`; and `$OUT_DIR/locked_versions.rs`, a `&[(&str, &str)]` of package name and version.
+//! `LTC_RUSTC_VERSION` (`rustc -V`), `LTC_BUILD_TARGET`, `LTC_BUILD_PROFILE`; and `$OUT_DIR/locked_versions.rs`, a
+//! `&[(&str, &str)]` of package name and version.
 
 // Cargo reads a build script's directives from its standard output.
 #![allow(clippy::print_stdout)]

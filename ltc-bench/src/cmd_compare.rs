@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use crate::config::InputError;
-use crate::plot_grid::{self, mean_std};
+use crate::plot_grid::{self, mean_std, read_eval};
 use crate::summary::{self, RunRow};
 
 /// Arguments of `ltc-bench compare`.
@@ -87,32 +87,11 @@ const STEP_GROUP: u64 = 10_000;
 
 /// One run's evaluation rows by step group (`step / STEP_GROUP`, rounded).
 fn evals(run: &Path) -> Result<BTreeMap<u64, Eval>> {
-    let path = run.join("metrics.csv");
-    let mut out = BTreeMap::new();
-    if !path.exists() {
-        return Ok(out);
-    }
-    let mut rd =
-        csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
-    let h = rd.headers()?.clone();
-    let col = |n: &str| h.iter().position(|x| x == n);
-    let (s, e) = (col("step"), col("eval_return_mean"));
-    // The paper's metric; runs from before it was logged have only the task's own flag.
-    let succ = col("eval_success_return").or_else(|| col("eval_success_rate"));
-    for rec in rd.records() {
-        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
-        let get = |c: Option<usize>| {
-            c.and_then(|c| rec.get(c))
-                .and_then(|v| v.parse::<f64>().ok())
-        };
-        if let (Some(step), Some(ret)) = (get(s), get(e)) {
-            out.insert(
-                (step as u64 + STEP_GROUP / 2) / STEP_GROUP,
-                (ret, get(succ)),
-            );
-        }
-    }
-    Ok(out)
+    let (rows, _) = read_eval(&run.join("metrics.csv"))?;
+    Ok(rows
+        .into_iter()
+        .map(|r| ((r.step + STEP_GROUP / 2) / STEP_GROUP, (r.ret, r.success)))
+        .collect())
 }
 
 /// The Markdown table: one row per evaluation step (in millions, one decimal), one column per label (`return / success %`, the mean over the

@@ -59,11 +59,22 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// One evaluation row: env steps, evaluation return, wall seconds.
-type EvalPoint = (u64, f64, f64);
+/// One evaluation row of a run's `metrics.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalRow {
+    /// Env steps.
+    pub step: u64,
+    /// `eval_return_mean`.
+    pub ret: f64,
+    /// Success by the return threshold (`eval_success_return`; the task's own flag, `eval_success_rate`, for runs
+    /// from before it was logged), where the run logs one.
+    pub success: Option<f64>,
+    /// Wall seconds when the row was written.
+    pub wall: f64,
+}
 
-/// `(step, eval_return_mean, wall_s)` of every evaluation row, and the last `wall_s`.
-fn read_eval(path: &Path) -> Result<(Vec<EvalPoint>, f64)> {
+/// Every evaluation row of `path`, and the last `wall_s`.
+pub fn read_eval(path: &Path) -> Result<(Vec<EvalRow>, f64)> {
     // A run that has not written its first row yet (just started, here or in another `--jobs` process) has a
     // manifest but no metrics.csv: no points. Any other read error is one.
     if !path.exists() {
@@ -74,9 +85,10 @@ fn read_eval(path: &Path) -> Result<(Vec<EvalPoint>, f64)> {
     let h = rd.headers()?.clone();
     let col = |n: &str| h.iter().position(|x| x == n);
     let (s, e, w) = (col("step"), col("eval_return_mean"), col("wall_s"));
+    let succ = col("eval_success_return").or_else(|| col("eval_success_rate"));
     let (mut pts, mut wall) = (Vec::new(), 0.0);
     for rec in rd.records() {
-        let rec = rec?;
+        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
         let get = |c: Option<usize>| {
             c.and_then(|c| rec.get(c))
                 .and_then(|v| v.parse::<f64>().ok())
@@ -84,8 +96,13 @@ fn read_eval(path: &Path) -> Result<(Vec<EvalPoint>, f64)> {
         if let Some(x) = get(w) {
             wall = x;
         }
-        if let (Some(step), Some(v)) = (get(s), get(e)) {
-            pts.push((step as u64, v, wall));
+        if let (Some(step), Some(ret)) = (get(s), get(e)) {
+            pts.push(EvalRow {
+                step: step as u64,
+                ret,
+                success: get(succ),
+                wall,
+            });
         }
     }
     Ok((pts, wall))
@@ -124,8 +141,8 @@ pub fn bands(root: &Path, rows: &[RunRow]) -> Result<Vec<(String, Vec<Band>)>> {
                 let (pts, w) = read_eval(&root.join(&r.run).join("metrics.csv"))?;
                 seeds += 1;
                 wall += w;
-                for (s, y, w) in pts {
-                    by_step.entry(s).or_default().push((y, w));
+                for p in pts {
+                    by_step.entry(p.step).or_default().push((p.ret, p.wall));
                 }
             }
             let points = by_step

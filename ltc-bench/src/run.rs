@@ -319,12 +319,11 @@ pub fn run_one(
 /// the old final policy, so they are renamed to `eval.<steps>.csv` and `replay.<steps>.gif` (`steps` where it
 /// finished) and made anew for the new final policy, instead of standing beside it as if they were its own.
 fn set_aside_final_products(dir: &Path, steps: u64) -> Result<()> {
-    for (name, stem, ext) in [
-        (protocol::EVAL_CSV, "eval", "csv"),
-        (crate::replay::RUN_GIF, "replay", "gif"),
-    ] {
+    for name in [protocol::EVAL_CSV, crate::replay::RUN_GIF] {
         let from = dir.join(name);
-        if from.is_file() {
+        if from.is_file()
+            && let Some((stem, ext)) = name.rsplit_once('.')
+        {
             let to = dir.join(format!("{stem}.{steps}.{ext}"));
             std::fs::rename(&from, &to)
                 .with_context(|| format!("renaming {} to {}", from.display(), to.display()))?;

@@ -162,10 +162,10 @@ struct Pieces {
     model: &'static str,
     /// Collision-mesh path (mesh source only).
     path: Option<PathBuf>,
-    /// Under `origin = "model"`: the bounding-box centre in the model's frame; `None` for `bbox_centre`.
-    model_frame: Option<Vector>,
-    /// The bounding-box centre and the URDF `<inertial><origin>`, both in the model's frame.
-    urdf_frame: (Vector, Vector),
+    /// The bounding-box centre in the model's frame.
+    bbox_centre: Vector,
+    /// The URDF `<inertial><origin>` in the model's frame.
+    inertial_origin: Vector,
 }
 
 /// The pieces of object `name`, centred at their bounding box: the embedded ones as built, a mesh's moved by its
@@ -177,7 +177,6 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
             format!("unknown object `{name}`; allowed: {}", known_names()),
         )
     })?;
-    let model = cfg.origin == ObjectOrigin::Model;
     Ok(match cfg.source {
         ObjectSource::Embedded => {
             let (points, capsules) = embedded_object(spec);
@@ -188,8 +187,8 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
                 capsules,
                 model: spec.model,
                 path: None,
-                model_frame: model.then_some(centre),
-                urdf_frame: (centre, Vector::ZERO),
+                bbox_centre: centre,
+                inertial_origin: Vector::ZERO,
             }
         }
         ObjectSource::Dir => {
@@ -200,8 +199,8 @@ fn build_pieces(cfg: &ObjectsConfig, name: &str) -> ObjectResult<Pieces> {
                 points,
                 model: spec.model,
                 path: Some(info.collision_mesh),
-                model_frame: model.then_some(centre),
-                urdf_frame: (centre, info.inertial_origin),
+                bbox_centre: centre,
+                inertial_origin: info.inertial_origin,
             }
         }
     })
@@ -223,8 +222,9 @@ fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<C
             surface_points.len()
         )));
     }
-    if let Some(centre) = pieces.model_frame {
-        centred_to_model_frame(&mut pieces.points, &mut pieces.capsules, centre);
+    let model = cfg.origin == ObjectOrigin::Model;
+    if model {
+        centred_to_model_frame(&mut pieces.points, &mut pieces.capsules, pieces.bbox_centre);
         hs = hulls(name, &pieces.points)?;
     }
     let hull_points: Vec<Vec<Vector>> = hs.iter().map(|h| h.points().to_vec()).collect();
@@ -236,8 +236,11 @@ fn build_object(cfg: &ObjectsConfig, name: &str, split: Split) -> ObjectResult<C
         .unwrap_or(CentreOfMass::following(cfg.origin));
     if com == CentreOfMass::Urdf {
         // The URDF inertial origin in the body's frame: the model's, or the bounding-box-centred one.
-        let (centre, inertial) = pieces.urdf_frame;
-        nominal_mass.local_com = inertial - pieces.model_frame.map_or(centre, |_| Vector::ZERO);
+        nominal_mass.local_com = if model {
+            pieces.inertial_origin
+        } else {
+            pieces.inertial_origin - pieces.bbox_centre
+        };
     }
     Ok(CatalogObject {
         name: name.to_string(),
