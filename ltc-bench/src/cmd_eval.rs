@@ -193,6 +193,7 @@ fn report(
         "episodes": e.returns.len(), "envs": envs, "seed": args.seed, "deterministic": true,
         "success_rate": e.success_return_rate.or(e.success_rate),
         "success_distance_rate": e.success_distance_rate,
+        "success_caught_rate": e.success_caught_rate,
         "return_mean": finite(e.return_mean), "return_std": finite(e.return_std),
         "goal_dist_mean": e.goal_dist_mean, "episode_length_mean": finite(e.episode_length_mean),
         "reset_causes": e.reset_causes, "per_object": per_object,

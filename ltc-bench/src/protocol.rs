@@ -104,6 +104,10 @@ pub struct ProtocolRow {
     pub success_return: Option<f64>,
     /// Fraction of episodes that ended with the object within the success distance of the goal.
     pub success_distance: Option<f64>,
+    /// Fraction of episodes above the return threshold that end, at the time limit, with the object held by the
+    /// catcher alone after a flight free of both hands; blank in rows written before it existed.
+    #[serde(default)]
+    pub success_caught: Option<f64>,
     /// Mean and standard deviation of the episode return.
     pub return_mean: f64,
     /// Standard deviation of the episode return.
@@ -217,6 +221,7 @@ fn row(cell: &Cell, e: &EvalResult, seed: u64) -> ProtocolRow {
         episodes: e.returns.len(),
         success_return: e.success_return_rate.or(e.success_rate),
         success_distance: e.success_distance_rate,
+        success_caught: e.success_caught_rate,
         return_mean: e.return_mean,
         return_std: e.return_std,
         goal_dist_mean: e.goal_dist_mean,

@@ -174,6 +174,10 @@ pub mod info_keys {
     pub const SUCCESS_RETURN: &str = "success_return";
     /// 1 when the object is within the success distance of the goal at this step, else 0.
     pub const SUCCESS_DISTANCE: &str = "success_distance";
+    /// 1 on the last step of an episode that reached the return threshold, ran to its time limit and ends with the
+    /// object on the catcher and off the thrower after a flight free of both hands (the catch tasks' held-catch
+    /// diagnostic beside the paper's metric), else 0.
+    pub const SUCCESS_CAUGHT: &str = "success_caught";
     /// Distance from the object to the goal (m).
     pub const GOAL_DIST: &str = "goal_dist";
     /// Why the episode ended early, as an integer code in `0..RESET_CAUSE_CODES`; 0 means it did not end early.

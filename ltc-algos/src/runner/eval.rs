@@ -43,6 +43,10 @@ pub struct EvalResult {
     /// Fraction of episodes that ended with the object within the success distance of the goal.
     #[serde(default)]
     pub success_distance_rate: Option<f64>,
+    /// Fraction of episodes that reached the return threshold and ended, at the time limit, with the object held
+    /// by the catcher alone after a flight free of both hands (the catch tasks' `success_caught`).
+    #[serde(default)]
+    pub success_caught_rate: Option<f64>,
     /// Mean goal distance at the episodes' final steps (m).
     #[serde(default)]
     pub goal_dist_mean: Option<f64>,
@@ -132,6 +136,7 @@ pub fn summarize(episodes: &[EpisodeRecord]) -> CoreResult<EvalResult> {
         success_rate: mean_of(&all, |e| e.success.map(flag)),
         success_return_rate: mean_of(&all, by_return),
         success_distance_rate: mean_of(&all, |e| e.scalar(info_keys::SUCCESS_DISTANCE)),
+        success_caught_rate: mean_of(&all, |e| e.scalar(info_keys::SUCCESS_CAUGHT)),
         goal_dist_mean: mean_of(&all, |e| e.scalar(info_keys::GOAL_DIST)),
         episode_length_mean: mean_of(&all, |e| Some(e.length as f64)).unwrap_or(f64::NAN),
         reset_causes: reset_causes(&all)?,

@@ -4,7 +4,8 @@
 //! Columns: `step`, `wall_s`, `episodes`, `return_mean`, `return_std`, `episode_length`, `success_rate` (training,
 //! last 100 episodes); `eval_return_mean`, `eval_return_std`, `eval_success_rate` (the task's success flag),
 //! `eval_success_return` (success by return threshold, the paper's metric), `eval_success_distance` (by final
-//! distance), `eval_goal_dist` (mean final goal distance, m), `eval_episode_length`, `eval_episodes`,
+//! distance), `eval_success_caught` (by return threshold, and held by the catcher alone at the time limit
+//! after a flight), `eval_goal_dist` (mean final goal distance, m), `eval_episode_length`, `eval_episodes`,
 //! `eval_reset_cause_0` … `eval_reset_cause_7` (episodes per reset-cause code; 0: not reset early), `eval_final`
 //! (1 on the final evaluation's row); then the agent's update statistics and `env_steps_per_s`.
 
@@ -40,6 +41,10 @@ fn eval_columns(eval: Option<&EvalResult>, is_final: bool) -> Record {
         (
             "eval_success_distance".into(),
             num(eval.and_then(|e| e.success_distance_rate)),
+        ),
+        (
+            "eval_success_caught".into(),
+            num(eval.and_then(|e| e.success_caught_rate)),
         ),
         (
             "eval_goal_dist".into(),

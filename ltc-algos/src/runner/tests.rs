@@ -70,6 +70,7 @@ impl Env for Scripted {
                     ("goal_dist", 1.0 / len as f64),
                     ("reset_cause", if len == 1 { 3.0 } else { 0.0 }),
                     ("success_return", if len > 1 { 1.0 } else { 0.0 }),
+                    ("success_caught", if len > 5 { 1.0 } else { 0.0 }),
                 ],
             },
         })
@@ -331,6 +332,7 @@ fn evaluation_counts_a_fixed_number_of_episodes_per_env() {
     assert_eq!(e.success_return_rate, Some(0.5));
     assert_eq!(e.success_rate, Some(0.5));
     assert_eq!(e.success_distance_rate, None, "not reported by the env");
+    assert_eq!(e.success_caught_rate, Some(0.5));
     assert_eq!(e.episode_length_mean, 5.5);
     assert!((e.goal_dist_mean.expect("reported") - 0.55).abs() < 1e-12);
     let mut causes = vec![0; ltc_core::info_keys::RESET_CAUSE_CODES];

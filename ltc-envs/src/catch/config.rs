@@ -141,6 +141,12 @@ pub struct SuccessConfig {
     pub return_threshold: Option<f32>,
     /// Distance tolerance in m. Default 0.03 (Bi-DexHands' success flag).
     pub distance_tolerance: f32,
+    /// Control steps the object must fly touching neither hand (after its first contact with a hand) for an
+    /// episode to count in `success_caught`: the return threshold reached, such a flight, the episode run to its
+    /// time limit, and at the last step the object touching the catcher and not the thrower. A diagnostic beside
+    /// the paper's metric, not the paper's (which has no such condition); it tells a held catch from a hand-over
+    /// or a late drop. Default 3 (50 ms at 60 Hz; ours).
+    pub min_flight_steps: usize,
 }
 
 impl Default for SuccessConfig {
@@ -149,6 +155,7 @@ impl Default for SuccessConfig {
             metric: SuccessMetric::Return,
             return_threshold: None,
             distance_tolerance: 0.03,
+            min_flight_steps: 3,
         }
     }
 }

@@ -17,6 +17,7 @@ use rapier3d::pipeline::PhysicsWorld;
 use super::config::{CatchConfig, SuccessMetric};
 use super::disturbance::Disturbance;
 use super::error::{CatchError, CatchResult};
+use super::flight::{Flight, object_touches};
 use super::obs::{
     ACT_DIM, CONTROL_DT, FORCE_UNIT, HAND_ACTIONS, OBS_CLIP, ObsState, TORQUE_UNIT,
     clip_observation, equilibrium, layout, write_raw_observation,
@@ -118,6 +119,8 @@ pub struct CatchEnv {
     pub(super) disturbance: Option<Disturbance>,
     steps: usize,
     episode_return: f64,
+    /// This episode's contacts and flights (`success_caught`).
+    flight: Flight,
 }
 
 impl CatchEnv {
@@ -227,6 +230,7 @@ impl CatchEnv {
             disturbance: Disturbance::new(&objects.disturbance, seed),
             steps: 0,
             episode_return: 0.0,
+            flight: Flight::default(),
         };
         env.set_object_colliders(nominal);
         env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
@@ -525,10 +529,11 @@ impl CatchEnv {
         self.last_actions = [0.0; ACT_DIM];
         self.steps = 0;
         self.episode_return = 0.0;
+        self.flight = Flight::default();
         Ok(())
     }
 
-    fn info(&self, t: &RewardTerms, cause_code: u8) -> StepInfo {
+    fn info(&self, t: &RewardTerms, cause_code: u8, at_limit: bool) -> StepInfo {
         let threshold = self.params.return_threshold;
         let by_return = self.episode_return >= f64::from(threshold);
         let by_distance = t.goal_dist < self.cfg.success.distance_tolerance;
@@ -536,6 +541,10 @@ impl CatchEnv {
             SuccessMetric::Return => by_return,
             SuccessMetric::Distance => by_distance,
         };
+        let caught = self
+            .flight
+            .caught(by_return, at_limit, self.cfg.success.min_flight_steps);
+        let [touch_thrower, touch_catcher] = self.flight.last();
         let b = |x: bool| if x { 1.0 } else { 0.0 };
         StepInfo {
             success: Some(success),
@@ -550,6 +559,10 @@ impl CatchEnv {
                 ("episode_return", self.episode_return),
                 ("success_return", b(by_return)),
                 ("success_distance", b(by_distance)),
+                ("flight_steps", self.flight.longest() as f64),
+                ("touch_thrower", b(touch_thrower)),
+                ("touch_catcher", b(touch_catcher)),
+                ("success_caught", b(caught)),
             ],
         }
     }
@@ -599,6 +612,11 @@ impl CatchEnv {
         self.last_actions = a;
         self.simulate()?;
         self.steps += 1;
+        self.flight.record(object_touches(
+            &self.world.narrow_phase,
+            &self.world.colliders,
+            &self.object.colliders,
+        ));
         let cause = check_reset(&self.params.reset, &self.reset_state()?);
         let (pos, rot, _, _) = self.object_state()?;
         let inputs = RewardInputs {
@@ -617,11 +635,12 @@ impl CatchEnv {
         }
         self.episode_return += f64::from(terms.total);
         self.write_obs(obs, false)?;
+        let truncated = cause.is_none() && self.steps >= self.cfg.episode_length;
         Ok(StepOutcome {
             reward: terms.total,
             terminated: cause.is_some(),
-            truncated: cause.is_none() && self.steps >= self.cfg.episode_length,
-            info: self.info(&terms, cause.map_or(0, |c| c.code())),
+            truncated,
+            info: self.info(&terms, cause.map_or(0, |c| c.code()), truncated),
         })
     }
 }

@@ -14,6 +14,7 @@ mod config;
 mod disturbance;
 mod env;
 mod error;
+mod flight;
 mod obs;
 mod outline;
 mod reset;

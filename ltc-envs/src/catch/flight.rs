@@ -1,0 +1,147 @@
+//! Which hands the object touches, and the longest flight of an episode: the measure behind `success_caught`,
+//! which tells a throw and a held catch from a hand-over or a drop (the paper's return threshold cannot: an object
+//! passed from hand to hand near the goal, or thrown near it and dropped late, earns what a catch earns).
+
+use rapier3d::geometry::{ColliderHandle, ColliderSet, Group, NarrowPhase};
+
+/// Whether any of `object` (the object's colliders) is in active contact with a collider of the thrower (collision
+/// group member 0) and of the catcher (member 1), as the narrow phase holds it after the last physics step.
+pub(super) fn object_touches(
+    narrow_phase: &NarrowPhase,
+    colliders: &ColliderSet,
+    object: &[ColliderHandle],
+) -> [bool; 2] {
+    let mut touch = [false; 2];
+    for &h in object {
+        for pair in narrow_phase.contact_pairs_with(h) {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let other = if pair.collider1 == h {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            let Some(c) = colliders.get(other) else {
+                continue;
+            };
+            let member = c.collision_groups().memberships;
+            for (i, t) in touch.iter_mut().enumerate() {
+                *t |= member.contains(Group::from_bits_truncate(1 << i));
+            }
+        }
+    }
+    touch
+}
+
+/// The flight record of one episode, updated once per control step with that step's contacts.
+///
+/// A flight is a run of consecutive control steps that end with the object touching neither hand, counted only
+/// once the object has touched a hand in this episode (so an object dropped onto the thrower's palm at the start
+/// does not fly). Contacts are read at the end of each control step, not at every physics substep.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Flight {
+    touched: bool,
+    run: usize,
+    longest: usize,
+    last: [bool; 2],
+}
+
+impl Flight {
+    /// Records one control step's contacts `[thrower, catcher]`.
+    pub(super) fn record(&mut self, touch: [bool; 2]) {
+        self.last = touch;
+        if touch[0] || touch[1] {
+            self.touched = true;
+            self.run = 0;
+        } else if self.touched {
+            self.run += 1;
+            self.longest = self.longest.max(self.run);
+        }
+    }
+
+    /// The longest flight so far, in control steps.
+    pub(super) fn longest(&self) -> usize {
+        self.longest
+    }
+
+    /// The last recorded step's contacts `[thrower, catcher]`.
+    pub(super) fn last(&self) -> [bool; 2] {
+        self.last
+    }
+
+    /// Whether an episode with this record, a return at the threshold (`by_return`) and `at_limit` (it ran to
+    /// its time limit, no reset rule fired) counts as caught: a flight of at least `min_steps`, and at the last
+    /// step the object on the catcher and off the thrower.
+    pub(super) fn caught(&self, by_return: bool, at_limit: bool, min_steps: usize) -> bool {
+        by_return && at_limit && self.longest >= min_steps && self.last == [false, true]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NONE: [bool; 2] = [false, false];
+    const THROWER: [bool; 2] = [true, false];
+    const CATCHER: [bool; 2] = [false, true];
+    const BOTH: [bool; 2] = [true, true];
+
+    fn run(steps: &[[bool; 2]]) -> Flight {
+        let mut f = Flight::default();
+        for &s in steps {
+            f.record(s);
+        }
+        f
+    }
+
+    #[test]
+    fn a_throw_flies_from_the_thrower_to_the_catcher() {
+        let f = run(&[THROWER, THROWER, NONE, NONE, NONE, NONE, CATCHER, CATCHER]);
+        assert_eq!(f.longest(), 4);
+        assert_eq!(f.last(), CATCHER);
+        assert!(f.caught(true, true, 3));
+        assert!(f.caught(true, true, 4));
+        assert!(!f.caught(true, true, 5), "the flight is shorter than asked");
+        assert!(
+            !f.caught(false, true, 3),
+            "the return threshold is not reached"
+        );
+        assert!(!f.caught(true, false, 3), "a reset rule ended the episode");
+    }
+
+    #[test]
+    fn a_hand_over_has_no_flight() {
+        let f = run(&[THROWER, BOTH, BOTH, CATCHER, CATCHER]);
+        assert_eq!(f.longest(), 0);
+        assert!(!f.caught(true, true, 1));
+    }
+
+    #[test]
+    fn the_fall_before_the_first_contact_is_not_a_flight() {
+        let f = run(&[NONE, NONE, NONE, NONE, THROWER, NONE, CATCHER]);
+        assert_eq!(f.longest(), 1);
+    }
+
+    #[test]
+    fn an_object_back_on_the_thrower_at_the_end_is_not_caught() {
+        let f = run(&[THROWER, NONE, NONE, NONE, BOTH]);
+        assert_eq!(f.longest(), 3);
+        assert!(!f.caught(true, true, 3));
+    }
+
+    #[test]
+    fn an_object_touching_neither_hand_at_the_end_is_not_caught() {
+        let f = run(&[THROWER, NONE, NONE, NONE, NONE]);
+        assert_eq!(f.longest(), 4);
+        assert!(!f.caught(true, true, 3));
+    }
+
+    #[test]
+    fn the_longest_of_several_flights_counts() {
+        let f = run(&[
+            THROWER, NONE, NONE, CATCHER, NONE, NONE, NONE, NONE, CATCHER,
+        ]);
+        assert_eq!(f.longest(), 4);
+    }
+}
