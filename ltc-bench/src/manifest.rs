@@ -57,6 +57,10 @@ pub struct Manifest {
     /// or is still running. The last periodic checkpoint is the one to resume from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The catch task's resolved constants (`EnvConfig::task_constants`), the ones a config leaves unset included;
+    /// absent for other tasks and in manifests written before `0.1.0+task_constants` (their resumes cannot check).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_constants: Option<BTreeMap<String, String>>,
 }
 
 /// How the binary was built (embedded at compile time).
@@ -111,8 +115,30 @@ impl Manifest {
             final_eval_return_std: None,
             final_eval_success_rate: None,
             error: None,
+            task_constants: None,
         }
     }
+}
+
+/// The task constants of `old` (a checkpoint's manifest) that differ from `new`, as `name: old → new`; empty when
+/// either has none.
+pub fn constant_changes(
+    old: Option<&BTreeMap<String, String>>,
+    new: Option<&BTreeMap<String, String>>,
+) -> Vec<String> {
+    let (Some(old), Some(new)) = (old, new) else {
+        return Vec::new();
+    };
+    let keys: std::collections::BTreeSet<&String> = old.keys().chain(new.keys()).collect();
+    keys.into_iter()
+        .filter_map(|k| {
+            let (a, b) = (old.get(k), new.get(k));
+            (a != b).then(|| {
+                let show = |v: Option<&String>| v.map_or("(none)".to_owned(), Clone::clone);
+                format!("{k}: {} → {}", show(a), show(b))
+            })
+        })
+        .collect()
 }
 
 impl BuildInfo {

@@ -108,6 +108,39 @@ fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> 
     .into())
 }
 
+/// The task constants `cfg` resolves to, as the manifest records them.
+fn task_constants(cfg: &ExperimentConfig) -> Option<std::collections::BTreeMap<String, String>> {
+    cfg.env
+        .task_constants()
+        .map(|c| c.into_iter().map(|(k, v)| (k.to_owned(), v)).collect())
+}
+
+/// Refuses to resume `dir`'s checkpoint when the catch task's resolved constants recorded in its manifest differ
+/// from the ones `cfg` resolves to under this binary (a constant the config leaves unset changed between builds),
+/// naming each. A manifest without the record (written before it existed) is not checked.
+fn check_same_constants(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
+    let p = dir.join("manifest.json");
+    let Some(old) = manifest::read(&p) else {
+        return Ok(());
+    };
+    let changes =
+        manifest::constant_changes(old.task_constants.as_ref(), task_constants(cfg).as_ref());
+    if changes.is_empty() {
+        return Ok(());
+    }
+    Err(InputError::new(
+        p.display().to_string(),
+        format!(
+            "the checkpoint in {} was written under other task constants than this binary resolves: {}. Resume \
+             it with a binary of the revision that wrote it ({}), or start afresh with --set train.resume=false",
+            dir.display(),
+            changes.join("; "),
+            old.git_revision
+        ),
+    )
+    .into())
+}
+
 /// Compares the build and machine of `dir`'s manifest with this process's ([`manifest::bit_changes`]). With
 /// `experiment.deterministic` a difference refuses the resume (exit 2): the continuation could not be bit-identical.
 /// Without it the run continues with a warning naming the difference.
@@ -190,6 +223,7 @@ pub fn run_one(
         recover_checkpoint(&ckpt)?;
         if ckpt.is_dir() {
             check_same_config(&dir, cfg, opts.allow_budget_change)?;
+            check_same_constants(&dir, cfg)?;
             check_same_bits(&dir, cfg)?;
         }
     }
@@ -248,6 +282,7 @@ pub fn run_one(
         cfg.train.threads,
         state.env_steps,
     );
+    m.task_constants = task_constants(cfg);
     manifest::write(&dir.join("manifest.json"), &m)?;
     let settings = RunSettings {
         total_env_steps: cfg.train.total_env_steps,

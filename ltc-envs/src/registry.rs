@@ -175,6 +175,12 @@ impl EnvConfig {
         }
     }
 
+    /// The resolved constants of the catch task `id` names ([`crate::catch::TaskParams::named_constants`]: the
+    /// task's own values under this config's overrides); `None` for a task that is not a catch task.
+    pub fn task_constants(&self) -> Option<Vec<(&'static str, String)>> {
+        Task::from_id(&self.id).map(|_| self.catch_config(&self.id).resolved().named_constants())
+    }
+
     /// `catch` with `task` set from the catch task id `id`.
     fn catch_config(&self, id: &str) -> CatchConfig {
         CatchConfig {

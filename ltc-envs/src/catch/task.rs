@@ -127,6 +127,36 @@ pub struct TaskParams {
     pub reset: ResetRules,
 }
 
+impl TaskParams {
+    /// Every constant of the resolved task, named (`dist_scale`, `reset.z_min`, `goal`, …) and written as Rust's
+    /// `Debug` prints it (f32 in its shortest round-trip form). A run records them (`manifest.json`) so that a
+    /// resume can refuse a binary whose task constants changed, including those a config leaves unset.
+    pub fn named_constants(&self) -> Vec<(&'static str, String)> {
+        let r = &self.reset;
+        vec![
+            ("thrower.pos", format!("{:?}", self.thrower.pos)),
+            ("thrower.rot", format!("{:?}", self.thrower.rot)),
+            ("catcher.pos", format!("{:?}", self.catcher.pos)),
+            ("catcher.rot", format!("{:?}", self.catcher.rot)),
+            ("object_start", format!("{:?}", self.object_start)),
+            ("goal", format!("{:?}", self.goal)),
+            ("reward_k", format!("{:?}", self.reward_k)),
+            ("dist_scale", format!("{:?}", self.dist_scale)),
+            ("transition_scale", format!("{:?}", self.transition_scale)),
+            ("orientation_scale", format!("{:?}", self.orientation_scale)),
+            ("bonus_tolerance", format!("{:?}", self.bonus_tolerance)),
+            ("return_threshold", format!("{:?}", self.return_threshold)),
+            ("reset.z_min", format!("{:?}", r.z_min)),
+            ("reset.z_max", format!("{:?}", r.z_max)),
+            ("reset.dx_max", format!("{:?}", r.dx_max)),
+            ("reset.y_range", format!("{:?}", r.y_range)),
+            ("reset.thrower_drift", format!("{:?}", r.thrower_drift)),
+            ("reset.catcher_drift", format!("{:?}", r.catcher_drift)),
+            ("reset.low_near_goal", format!("{:?}", r.low_near_goal)),
+        ]
+    }
+}
+
 const VERTICAL: f32 = 1.57 + 0.1;
 const YAW_PI: f32 = 3.1415;
 
