@@ -15,11 +15,17 @@ use crate::summary::RunRow;
 /// (task, split, objects, disturbance) → variant → per-seed success (%), with the episodes per row.
 type Cells = BTreeMap<Key, BTreeMap<String, Vec<(f64, usize)>>>;
 
-fn collect(root: &Path, rows: &[RunRow]) -> Result<Cells> {
+/// The cells of one success column of the finished runs' `eval.csv` (`column`: the paper's `success_return`, or
+/// our `success_caught`); rows without a value are left out.
+fn collect_column(
+    root: &Path,
+    rows: &[RunRow],
+    column: fn(&protocol::ProtocolRow) -> Option<f64>,
+) -> Result<Cells> {
     let mut cells = Cells::new();
     for r in rows.iter().filter(|r| r.status == "finished") {
         for e in protocol::read(&root.join(&r.run))? {
-            let Some(s) = e.success_return else { continue };
+            let Some(s) = column(&e) else { continue };
             let key = (
                 r.task.clone(),
                 e.split.clone(),
@@ -35,6 +41,44 @@ fn collect(root: &Path, rows: &[RunRow]) -> Result<Cells> {
         }
     }
     Ok(cells)
+}
+
+fn collect(root: &Path, rows: &[RunRow]) -> Result<Cells> {
+    collect_column(root, rows, |e| e.success_return)
+}
+
+/// The META rows of `task` in `caught` as a Markdown table, one column per variant (empty when there are none).
+fn caught_table(caught: &Cells, task: &str) -> String {
+    let keys: Vec<&Key> = caught
+        .keys()
+        .filter(|k| k.0 == task && k.2 == "META")
+        .collect();
+    if keys.is_empty() {
+        return String::new();
+    }
+    let variants: BTreeSet<&str> = keys
+        .iter()
+        .flat_map(|k| caught[*k].keys().map(String::as_str))
+        .collect();
+    let mut s = String::from(
+        "\nHeld catches (`success_caught`, ours, beside the paper's metric: the threshold reached and the episode \
+         at its time limit with the object on the catcher alone after a flight):\n\n| split | objects |",
+    );
+    for v in &variants {
+        s.push_str(&format!(" {v} % |"));
+    }
+    s.push_str("\n|---|---|");
+    s.push_str(&"---|".repeat(variants.len()));
+    s.push('\n');
+    for k in ordered(keys) {
+        let objects = if k.3 { "META (disturbed)" } else { "META" };
+        s.push_str(&format!("| {} | {objects} |", k.1));
+        for v in &variants {
+            s.push_str(&format!(" {} |", cell_text(caught[k].get(*v))));
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// The paper's LTC number for a row of Table 1 or 2.
@@ -157,6 +201,7 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
     if cells.is_empty() {
         return Ok(String::new());
     }
+    let caught = collect_column(root, rows, |e| e.success_caught)?;
     let mut s = String::from(
         "\n## Per object and with the disturbance (Tables 1 and 2; the runs' `eval.csv`)\n\n\
          The `[protocol]` evaluation after training: the deterministic policy, META (every object of the split in \
@@ -198,6 +243,7 @@ pub fn render(root: &Path, rows: &[RunRow], p: &PaperTables) -> Result<String> {
                 comparison_values(p, task, &k.1, &k.2, k.3, &variants)
             ));
         }
+        s.push_str(&caught_table(&caught, task));
     }
     Ok(s)
 }
@@ -236,6 +282,37 @@ mod tests {
             comparison_values(&p, "underarm", "test", "apple", false, &v),
             "—"
         );
+    }
+
+    #[test]
+    fn the_held_catch_table_has_the_meta_rows_of_its_task() {
+        let mut c = Cells::new();
+        let key = |split: &str, objects: &str, d: bool| {
+            (
+                "underarm".to_owned(),
+                split.to_owned(),
+                objects.to_owned(),
+                d,
+            )
+        };
+        c.entry(key("test", "META", false))
+            .or_default()
+            .insert("ppo".into(), vec![(60.0, 10)]);
+        c.entry(key("train", "META", true))
+            .or_default()
+            .insert("ppo".into(), vec![(50.0, 10), (70.0, 10)]);
+        c.entry(key("train", "apple", false))
+            .or_default()
+            .insert("ppo".into(), vec![(90.0, 10)]);
+        let t = caught_table(&c, "underarm");
+        assert!(t.contains("| split | objects | ppo % |"), "{t}");
+        assert!(t.contains("| test | META | 60.0 |"), "{t}");
+        assert!(
+            t.contains("| train | META (disturbed) | 60.0 ± 10.0 (2 seeds) |"),
+            "{t}"
+        );
+        assert!(!t.contains("apple"), "META rows only: {t}");
+        assert_eq!(caught_table(&c, "overarm"), "");
     }
 
     #[test]

@@ -89,6 +89,7 @@ fn a_catch_run_writes_its_protocol_rows_and_later_runs_add_rows_without_losing_a
     assert!(md.contains("### underarm"), "{md}");
     assert!(md.contains("| train | META | 9 |"), "{md}");
     assert!(md.contains("| test | META (disturbed) | 11 |"), "{md}");
+    assert!(md.contains("Held catches (`success_caught`"), "{md}");
     assert!(
         md.contains("| 80.47 |"),
         "the paper's META test number: {md}"
