@@ -4,21 +4,8 @@
 
 mod common;
 
+use common::SMALL_PROTOCOL as SMALL;
 use common::{run, run_config, text, tmp};
-
-const SMALL: &[&str] = &[
-    "train.num_envs=9",
-    "eval.num_envs=9",
-    "eval.episodes=9",
-    "train.total_env_steps=576",
-    "train.eval_every_steps=0",
-    "train.checkpoint_every_steps=0",
-    "train.log_every_steps=72",
-    "algo.ppo.actor_hidden=[32, 32]",
-    "algo.ppo.critic_hidden=[32, 32]",
-    "protocol.episodes_per_object=1",
-    "protocol.splits=[\"test\"]",
-];
 
 fn rows(dir: &std::path::Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("eval.csv")).expect("eval.csv");

@@ -5,22 +5,11 @@
 
 mod common;
 
-use common::{run_with_flags, text, tmp};
+use common::{SMALL_PROTOCOL, run_with_flags, text, tmp};
 
-const SMALL: &[&str] = &[
-    "train.num_envs=9",
-    "eval.num_envs=9",
-    "eval.episodes=9",
-    "train.total_env_steps=576",
-    "train.eval_every_steps=0",
-    "train.checkpoint_every_steps=0",
-    "train.log_every_steps=72",
-    "algo.ppo.actor_hidden=[32, 32]",
-    "algo.ppo.critic_hidden=[32, 32]",
-    "protocol.per_object=false",
-    "protocol.episodes_per_object=1",
-    "protocol.splits=[\"test\"]",
-];
+fn small() -> Vec<&'static str> {
+    [SMALL_PROTOCOL, &["protocol.per_object=false"]].concat()
+}
 
 fn flags(sets: &[&str], extra: &[&'static str]) -> Vec<String> {
     let mut f: Vec<String> = sets
@@ -40,7 +29,7 @@ fn run(out: &std::path::Path, sets: &[&str], extra: &[&'static str]) -> std::pro
 #[test]
 fn a_resume_under_other_task_constants_is_refused_naming_them() {
     let out = tmp("resume_constants");
-    let o = run(&out, SMALL, &[]);
+    let o = run(&out, &small(), &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let path = out.join("catch_underarm_ppo/seed_0/manifest.json");
     let mut m: serde_json::Value =
@@ -56,7 +45,7 @@ fn a_resume_under_other_task_constants_is_refused_naming_them() {
     // The checkpoint as an older binary with another dist_scale would have left it.
     m["task_constants"]["dist_scale"] = "40.0".into();
     std::fs::write(&path, serde_json::to_string(&m).expect("json")).expect("write");
-    let more = [SMALL, &["train.total_env_steps=1152"]].concat();
+    let more = [&small()[..], &["train.total_env_steps=1152"]].concat();
     let o = run(&out, &more, &["--allow-budget-change"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let msg = text(&o);

@@ -89,3 +89,19 @@ pub const SMALL_CATCH: &[&str] = &[
     "--set",
     "protocol.enabled=false",
 ];
+
+/// `--set`s that make a catch run of `configs/catch_underarm_ppo.toml` take seconds: 9 envs, 576 env steps, small
+/// networks, one protocol episode per object on the test split.
+pub const SMALL_PROTOCOL: &[&str] = &[
+    "train.num_envs=9",
+    "eval.num_envs=9",
+    "eval.episodes=9",
+    "train.total_env_steps=576",
+    "train.eval_every_steps=0",
+    "train.checkpoint_every_steps=0",
+    "train.log_every_steps=72",
+    "algo.ppo.actor_hidden=[32, 32]",
+    "algo.ppo.critic_hidden=[32, 32]",
+    "protocol.episodes_per_object=1",
+    "protocol.splits=[\"test\"]",
+];
