@@ -18,6 +18,6 @@ pub use registry::{
 };
 pub use runner::{
     EvalResult, PhaseTimes, Progress, RunHooks, RunSettings, RunState, TrainOutcome, VariantEval,
-    checkpoint_history, collect_rollout, evaluate, load_run_state, recover_checkpoint, resume_from,
-    summarize, timed_update, train,
+    checkpoint_history, collect_rollout, evaluate, evaluate_episodes, load_run_state,
+    recover_checkpoint, resume_from, summarize, timed_update, train,
 };

@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use ltc_algos::{EvalResult, build_agent, evaluate};
+use ltc_algos::{EvalResult, build_agent, evaluate_episodes, summarize};
 use ltc_core::{
-    ActMode, Agent, CoreError, CoreResult, EnvSpec, SeedStream, Transition, UpdateStats, rng_for,
+    ActMode, Agent, CoreError, CoreResult, EnvSpec, EpisodeRecord, SeedStream, Transition,
+    UpdateStats, rng_for, write_atomic,
 };
 use ltc_envs::objects::SplitSelection;
 use rand::RngExt;
@@ -71,6 +72,11 @@ pub struct EvalArgs {
     /// Seed of the evaluation episodes (and of the random policy).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Also write every episode as a CSV row to this file: env, object, return, length, whether a reset rule
+    /// ended it, then the scalars of its last step (the catch tasks: goal distance, reset cause, flight steps,
+    /// contacts, the success flags).
+    #[arg(long, conflicts_with = "protocol")]
+    pub episodes_csv: Option<PathBuf>,
 }
 
 /// A policy that does not learn: zero or uniformly random actions.
@@ -239,17 +245,52 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
             rng: rng_for(args.seed, "reference-policy", 0),
         }),
     };
-    let e = evaluate(
+    let records = evaluate_episodes(
         agent.as_mut(),
         &mut env,
         episodes,
         ActMode::Deterministic,
         args.seed,
     )?;
+    if let Some(path) = &args.episodes_csv {
+        write_episodes(path, &records)?;
+    }
+    let e = summarize(&records)?;
     let line = serde_json::to_string(&report(&e, args, &cfg, envs))?;
     use std::io::Write;
     writeln!(std::io::stdout().lock(), "{line}")?;
     Ok(())
+}
+
+/// Writes `records` to `path` as CSV (atomically): `env`, `object`, `return`, `length`, `terminated`, then the
+/// last step's scalars by name (their names from the first episode; an episode without one of them is an error).
+fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
+    let names: Vec<&str> = records
+        .first()
+        .map(|r| r.scalars.iter().map(|s| s.0).collect())
+        .unwrap_or_default();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["env", "object", "return", "length", "terminated"];
+    header.extend(&names);
+    w.write_record(&header)?;
+    for r in records {
+        let mut row = vec![
+            r.env_index.to_string(),
+            r.variant.clone().unwrap_or_default(),
+            r.episode_return.to_string(),
+            r.length.to_string(),
+            u8::from(r.terminated).to_string(),
+        ];
+        for n in &names {
+            let v = r.scalar(n).ok_or_else(|| {
+                CoreError::Shape(format!("episode of env {} has no scalar {n}", r.env_index))
+            })?;
+            row.push(v.to_string());
+        }
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().context("episodes CSV buffer")?;
+    write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 /// The run's trained agent (`cfg` its resolved config) with its final policy (`<dir>/policy/`) loaded, built for

@@ -173,6 +173,66 @@ fn reference_policies_give_the_floors() {
 }
 
 #[test]
+fn episodes_csv_writes_one_row_per_episode_with_its_last_scalars() {
+    let dir = tmp("episodes_csv");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("episodes.csv");
+    let p = path.to_str().expect("path");
+    let summary = json_line(&run(&[
+        "eval",
+        "--policy",
+        "random",
+        "--task",
+        "underarm",
+        "--object",
+        "apple",
+        "--episodes",
+        "4",
+        "--envs",
+        "2",
+        "--episodes-csv",
+        p,
+    ]));
+    let mut rd = csv::Reader::from_path(&path).expect("episodes.csv");
+    let header: Vec<String> = rd
+        .headers()
+        .expect("header")
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    for name in [
+        "env",
+        "object",
+        "return",
+        "length",
+        "terminated",
+        "flight_steps",
+        "success_caught",
+    ] {
+        assert!(header.iter().any(|h| h == name), "{name} in {header:?}");
+    }
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.expect("row")).collect();
+    assert_eq!(rows.len(), 4);
+    let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+    let mean: f64 = rows
+        .iter()
+        .map(|r| r[col("return")].parse::<f64>().expect("return"))
+        .sum::<f64>()
+        / 4.0;
+    let reported = summary["return_mean"].as_f64().expect("return_mean");
+    assert!((mean - reported).abs() < 1e-9, "{mean} vs {reported}");
+    assert_eq!(
+        rows.iter()
+            .map(|r| r[col("env")].to_owned())
+            .collect::<Vec<_>>(),
+        ["0", "0", "1", "1"],
+        "env by env"
+    );
+    assert!(rows.iter().all(|r| &r[col("object")] == "apple"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn bench_train_reports_throughput_and_time_shares() {
     let v = json_line(&run(&[
         "bench",

@@ -160,6 +160,17 @@ pub fn evaluate(
     mode: ActMode,
     seed: u64,
 ) -> CoreResult<EvalResult> {
+    summarize(&evaluate_episodes(agent, env, episodes, mode, seed)?)
+}
+
+/// The episodes [`evaluate`] summarizes, env by env and in order within each env.
+pub fn evaluate_episodes(
+    agent: &mut dyn Agent,
+    env: &mut VecEnv,
+    episodes: usize,
+    mode: ActMode,
+    seed: u64,
+) -> CoreResult<Vec<EpisodeRecord>> {
     let n = env.num_envs();
     let quota: Vec<usize> = (0..n).map(|i| episode_quota(episodes, n, i)).collect();
     let mut done: Vec<Vec<EpisodeRecord>> = vec![Vec::new(); n];
@@ -183,5 +194,5 @@ pub fn evaluate(
             quota[i]
         )));
     }
-    summarize(&done.concat())
+    Ok(done.concat())
 }

@@ -21,7 +21,7 @@ use ltc_core::{ActMode, Agent, CoreError, CoreResult, Recorder, Transition, VecE
 
 use crate::checkpoint::{load_json, save_json};
 use eval::mean_std;
-pub use eval::{EvalResult, VariantEval, episode_quota, evaluate, summarize};
+pub use eval::{EvalResult, VariantEval, episode_quota, evaluate, evaluate_episodes, summarize};
 use metrics::metrics_row;
 
 /// Loop settings, taken from `[train]` and `[eval]`.
