@@ -141,10 +141,9 @@ fn run_config(dir: &Path, args: &EvalArgs) -> Result<ExperimentConfig> {
     if let Some(o) = &args.object {
         sets.push(format!("env.objects.only=[{o:?}]"));
     }
-    Ok(config::load_resolved(
-        &dir.join("config.resolved.toml"),
-        &sets,
-    )?)
+    let cfg = config::load_resolved(&dir.join("config.resolved.toml"), &sets)?;
+    crate::run::warn_if_constants_changed(dir, &cfg);
+    Ok(cfg)
 }
 
 fn split_name(s: SplitArg) -> &'static str {

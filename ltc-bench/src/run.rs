@@ -115,19 +115,37 @@ fn task_constants(cfg: &ExperimentConfig) -> Option<std::collections::BTreeMap<S
         .map(|c| c.into_iter().map(|(k, v)| (k.to_owned(), v)).collect())
 }
 
+/// The task constants recorded in `dir`'s manifest that differ from the ones `cfg` resolves to under this binary
+/// (empty when the manifest has no record).
+fn changed_constants(dir: &Path, cfg: &ExperimentConfig) -> Vec<String> {
+    manifest::read(&dir.join("manifest.json")).map_or_else(Vec::new, |old| {
+        manifest::constant_changes(old.task_constants.as_ref(), task_constants(cfg).as_ref())
+    })
+}
+
+/// Warns (it does not refuse) when `dir`'s policy is evaluated or replayed under task constants other than the
+/// ones it trained under: the episodes, rewards and success flags are this binary's.
+pub fn warn_if_constants_changed(dir: &Path, cfg: &ExperimentConfig) {
+    let changes = changed_constants(dir, cfg);
+    if !changes.is_empty() {
+        tracing::warn!(
+            dir = %dir.display(),
+            changes = %changes.join("; "),
+            "this run trained under other task constants than this binary resolves; it is evaluated under this \
+             binary's"
+        );
+    }
+}
+
 /// Refuses to resume `dir`'s checkpoint when the catch task's resolved constants recorded in its manifest differ
 /// from the ones `cfg` resolves to under this binary (a constant the config leaves unset changed between builds),
 /// naming each. A manifest without the record (written before it existed) is not checked.
 fn check_same_constants(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
     let p = dir.join("manifest.json");
-    let Some(old) = manifest::read(&p) else {
+    let changes = changed_constants(dir, cfg);
+    let Some(old) = manifest::read(&p).filter(|_| !changes.is_empty()) else {
         return Ok(());
     };
-    let changes =
-        manifest::constant_changes(old.task_constants.as_ref(), task_constants(cfg).as_ref());
-    if changes.is_empty() {
-        return Ok(());
-    }
     Err(InputError::new(
         p.display().to_string(),
         format!(

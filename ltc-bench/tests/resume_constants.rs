@@ -1,7 +1,8 @@
 //! A catch run records its task's resolved constants in `manifest.json`, the ones its config leaves unset
 //! included, and a resume under a binary that resolves them differently is refused with exit 2, naming each
-//! changed constant (here a checkpoint whose recorded `dist_scale` differs from this binary's). A manifest without
-//! the record (written before it existed) resumes unchecked.
+//! changed constant (here a checkpoint whose recorded `dist_scale` differs from this binary's); `eval` goes on
+//! under this binary's constants with a warning naming them. A manifest without the record (written before it
+//! existed) resumes unchecked.
 
 mod common;
 
@@ -45,6 +46,11 @@ fn a_resume_under_other_task_constants_is_refused_naming_them() {
     // The checkpoint as an older binary with another dist_scale would have left it.
     m["task_constants"]["dist_scale"] = "40.0".into();
     std::fs::write(&path, serde_json::to_string(&m).expect("json")).expect("write");
+    // Evaluated under this binary's constants, with a warning naming the difference.
+    let dir = out.join("catch_underarm_ppo/seed_0");
+    let o = common::run(&["eval", dir.to_str().expect("path"), "--episodes", "9"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("dist_scale: 40.0 → 50.0"), "{}", text(&o));
     let more = [&small()[..], &["train.total_env_steps=1152"]].concat();
     let o = run(&out, &more, &["--allow-budget-change"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));

@@ -33,6 +33,7 @@ pub fn setup(
         return Err(InputError::new(run.display().to_string(), "no such run folder").into());
     }
     let mut cfg = config::load_resolved(&run.join("config.resolved.toml"), &[])?;
+    crate::run::warn_if_constants_changed(run, &cfg);
     let Some(run_task) = Task::from_id(&cfg.env.id) else {
         return Err(InputError::new(
             run.display().to_string(),
