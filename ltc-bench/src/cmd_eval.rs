@@ -15,7 +15,7 @@ use ltc_envs::objects::SplitSelection;
 use rand::RngExt;
 use serde_json::json;
 
-use crate::config::{self, ExperimentConfig, InputError};
+use crate::config::{ExperimentConfig, InputError};
 use crate::protocol;
 use crate::run::{POLICY_DIR, make_vec_env};
 
@@ -141,9 +141,7 @@ fn run_config(dir: &Path, args: &EvalArgs) -> Result<ExperimentConfig> {
     if let Some(o) = &args.object {
         sets.push(format!("env.objects.only=[{o:?}]"));
     }
-    let cfg = config::load_resolved(&dir.join("config.resolved.toml"), &sets)?;
-    crate::run::warn_if_constants_changed(dir, &cfg);
-    Ok(cfg)
+    crate::run::load_run_config(dir, &sets)
 }
 
 fn split_name(s: SplitArg) -> &'static str {

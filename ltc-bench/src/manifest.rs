@@ -58,7 +58,7 @@ pub struct Manifest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
     /// The catch task's resolved constants (`EnvConfig::task_constants`), the ones a config leaves unset included;
-    /// absent for other tasks and in manifests written before `0.1.0+task_constants` (their resumes cannot check).
+    /// absent for other tasks and in manifests written before revision `1c3374e` (their resumes cannot check).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task_constants: Option<BTreeMap<String, String>>,
 }

@@ -115,18 +115,19 @@ fn task_constants(cfg: &ExperimentConfig) -> Option<std::collections::BTreeMap<S
         .map(|c| c.into_iter().map(|(k, v)| (k.to_owned(), v)).collect())
 }
 
-/// The task constants recorded in `dir`'s manifest that differ from the ones `cfg` resolves to under this binary
-/// (empty when the manifest has no record).
-fn changed_constants(dir: &Path, cfg: &ExperimentConfig) -> Vec<String> {
-    manifest::read(&dir.join("manifest.json")).map_or_else(Vec::new, |old| {
-        manifest::constant_changes(old.task_constants.as_ref(), task_constants(cfg).as_ref())
-    })
+/// The task constants recorded in `old` (a run's manifest) that differ from the ones `cfg` resolves to under this
+/// binary (empty when the manifest has no record).
+fn changed_constants(old: &manifest::Manifest, cfg: &ExperimentConfig) -> Vec<String> {
+    manifest::constant_changes(old.task_constants.as_ref(), task_constants(cfg).as_ref())
 }
 
-/// Warns (it does not refuse) when `dir`'s policy is evaluated or replayed under task constants other than the
-/// ones it trained under: the episodes, rewards and success flags are this binary's.
-pub fn warn_if_constants_changed(dir: &Path, cfg: &ExperimentConfig) {
-    let changes = changed_constants(dir, cfg);
+/// A finished run's config (`<dir>/config.resolved.toml` with `sets` applied, `config::load_resolved`), for
+/// `eval` and `replay`. Warns (it does not refuse) when the run trained under task constants other than the ones
+/// this binary resolves: the episodes, rewards and success flags are this binary's.
+pub fn load_run_config(dir: &Path, sets: &[String]) -> Result<ExperimentConfig> {
+    let cfg = config::load_resolved(&dir.join("config.resolved.toml"), sets)?;
+    let changes = manifest::read(&dir.join("manifest.json"))
+        .map_or_else(Vec::new, |old| changed_constants(&old, &cfg));
     if !changes.is_empty() {
         tracing::warn!(
             dir = %dir.display(),
@@ -135,6 +136,7 @@ pub fn warn_if_constants_changed(dir: &Path, cfg: &ExperimentConfig) {
              binary's"
         );
     }
+    Ok(cfg)
 }
 
 /// Refuses to resume `dir`'s checkpoint when the catch task's resolved constants recorded in its manifest differ
@@ -142,10 +144,13 @@ pub fn warn_if_constants_changed(dir: &Path, cfg: &ExperimentConfig) {
 /// naming each. A manifest without the record (written before it existed) is not checked.
 fn check_same_constants(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
     let p = dir.join("manifest.json");
-    let changes = changed_constants(dir, cfg);
-    let Some(old) = manifest::read(&p).filter(|_| !changes.is_empty()) else {
+    let Some(old) = manifest::read(&p) else {
         return Ok(());
     };
+    let changes = changed_constants(&old, cfg);
+    if changes.is_empty() {
+        return Ok(());
+    }
     Err(InputError::new(
         p.display().to_string(),
         format!(

@@ -9,7 +9,7 @@ use ltc_envs::catch::{CatchConfig, CatchEnv, SceneOutline, Task, build_catch_env
 use ltc_envs::objects::SplitSelection;
 
 use crate::cmd_eval::SplitArg;
-use crate::config::{self, ExperimentConfig, InputError};
+use crate::config::{ExperimentConfig, InputError};
 
 /// What `replay` draws: the run's config with the chosen task and object, and that task.
 pub struct Setup {
@@ -32,8 +32,7 @@ pub fn setup(
     if !run.is_dir() {
         return Err(InputError::new(run.display().to_string(), "no such run folder").into());
     }
-    let mut cfg = config::load_resolved(&run.join("config.resolved.toml"), &[])?;
-    crate::run::warn_if_constants_changed(run, &cfg);
+    let mut cfg = crate::run::load_run_config(run, &[])?;
     let Some(run_task) = Task::from_id(&cfg.env.id) else {
         return Err(InputError::new(
             run.display().to_string(),
