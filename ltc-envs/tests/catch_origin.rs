@@ -339,6 +339,11 @@ fn fingerprint(task: Task, objects: &ObjectsConfig) -> u64 {
         Task::Overarmrightleft45 => Some(20.0),
         _ => None,
     };
+    // Under2Overarm's base force and torque scales rose after the recording too (`task.rs`, `under2overarm`).
+    if task == Task::Under2Overarm {
+        cfg.action.transition_scale = Some(0.05);
+        cfg.action.orientation_scale = Some(0.5);
+    }
     let n = objects.selected_names().len();
     let mut h = 0xcbf2_9ce4_8422_2325_u64;
     let mut fnv = |bits: u32| h = (h ^ u64::from(bits)).wrapping_mul(0x0100_0000_01b3);

@@ -164,9 +164,10 @@ impl Default for SuccessConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActionConfig {
-    /// `F = a · dt · transition_scale · 1e5` N; unset: the task's (0.05 palm-up, 0.1 vertical, 0.5 abreast thrower).
+    /// `F = a · dt · transition_scale · 1e5` N; unset: the task's (0.05 palm-up, 0.1 vertical, 0.5 abreast thrower;
+    /// Under2Overarm 0.1).
     pub transition_scale: Option<f32>,
-    /// `τ = a · dt · orientation_scale · 1e3` N·m; unset: the task's (0.5, 2, 1 likewise).
+    /// `τ = a · dt · orientation_scale · 1e3` N·m; unset: the task's (0.5, 2, 1 likewise; Under2Overarm 2).
     pub orientation_scale: Option<f32>,
 }
 

@@ -239,8 +239,9 @@ impl Task {
     /// met without a throw. The rule: an episode in which the thrower just holds the object at its start pose must
     /// earn at most half the threshold even with a perfect orientation (`exp(−k·dist_scale·d)` per step, d the
     /// start–goal distance); and an object held halfway between start and goal for two thirds of the episode
-    /// (`67·exp(−k·dist_scale·d/2)`, perfect orientation: a hand-over in mid-air, the hands turned towards each other,
-    /// which PPO found on Overarm within 1M steps at dist_scale 40) must stay below the threshold. Where the family
+    /// (`67·exp(−k·dist_scale·d/2)`, perfect orientation: an object kept in mid-air between the hands, which the
+    /// replayed frames of PPO's 1M-step Overarm policy at dist_scale 40 showed, a hand-over by its look; no contact
+    /// record of it was kept) must stay below the threshold. Where the family
     /// value fails either, the next multiple of 10 that passes both is used:
     /// - Overarm: 50 (k 0.1, d 0.67 m: holding earned 25.6 ≥ 15 at 20; halfway 17.5 at 40, 12.5 at 50);
     /// - Overarmout45: 40 (k 0.1, d 0.96 m: holding 14.5 at 20; halfway 15.9 at 30, 9.8 at 40);
@@ -267,7 +268,8 @@ impl Task {
 
 /// Scales of the Bi-DexHands task each DexCatch task descends from (the DexCatch yaml is not available):
 /// vertical thrower → CatchOver2Underarm (dist 20, 0.1, 2); palm-up thrower → CatchUnderarm (dist 50, 0.05, 0.5);
-/// abreast → CatchAbreast (dist 50, 0.5, 1).
+/// abreast → CatchAbreast (dist 50, 0.5, 1). Under2Overarm, a palm-up thrower with a vertical catcher, takes
+/// CatchOver2Underarm's force and torque scales (`under2overarm`).
 #[derive(Clone, Copy)]
 enum Family {
     Vertical,
@@ -356,6 +358,12 @@ fn under2overarm() -> TaskParams {
     );
     p.reward_k = 0.1;
     p.return_threshold = 20.0;
+    // CatchOver2Underarm's hand pair with the roles swapped: its base force and torque scales (bidexhands-facts
+    // §2.3), not the palm-up family's (0.05, 0.5), under which the thrower cannot put the object near the goal
+    // (`examples/throw_reach.rs`: 0.44–0.52 m at best, every other task 0.001–0.12 m) and PPO did not learn the task
+    // in 10M env steps (results/catch_ppo/README.md). dist_scale stays the palm-up thrower's 50.
+    p.transition_scale = 0.1;
+    p.orientation_scale = 2.0;
     p.reset = ResetRules {
         z_min: 0.2,
         z_max: Some(1.5),
