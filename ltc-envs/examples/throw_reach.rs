@@ -55,9 +55,6 @@ fn rollout(env: &mut CatchEnv, params: &[f32], obs: &mut [f32]) -> Outcome {
         } else {
             action[..26].fill(0.0);
         }
-        for a in &mut action[..26] {
-            *a = a.clamp(-1.0, 1.0);
-        }
         let out = env.step(&action, obs).expect("step");
         ret += out.reward;
         let (p, _, v, _) = env.object_state().expect("object");
@@ -145,13 +142,12 @@ fn search(task: Task, index: usize, goal: Goal, scales: Option<(f32, f32)>) {
         }
     }
     let (_, o) = best.expect("at least one rollout");
-    let start = cfg.task.params().object_start;
-    let goal = cfg.task.params().goal;
+    let (start, target) = (env.params().object_start, env.params().goal);
     println!(
         "{:<14} {:<8} start–goal {:.3} m  best approach {:.3} m  launch {:.2} m/s  flight {:>2} steps  return {:.1}",
         task.id(),
         env.object().name,
-        (goal - start).length(),
+        (target - start).length(),
         o.best_dist,
         o.launch_speed,
         o.flight,
