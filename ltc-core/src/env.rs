@@ -196,6 +196,18 @@ pub struct StepInfo {
     pub scalars: Vec<(&'static str, f64)>,
 }
 
+impl StepInfo {
+    /// The scalar `name` of this step, if the environment reports it.
+    pub fn scalar(&self, name: &str) -> Option<f64> {
+        find_scalar(&self.scalars, name)
+    }
+}
+
+/// The value of `name` in a list of named scalars (the first, should a name repeat).
+pub(crate) fn find_scalar(scalars: &[(&'static str, f64)], name: &str) -> Option<f64> {
+    scalars.iter().find(|(k, _)| *k == name).map(|&(_, v)| v)
+}
+
 /// What one step returns besides the observation (which is written into the caller's buffer).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepOutcome {
@@ -248,5 +260,16 @@ mod tests {
         let out = eq.apply_rows(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], 4);
         assert_eq!(out, vec![3.0, 2.0, 0.0, 1.0, 7.0, 6.0, 0.0, 5.0]);
         assert_eq!(eq.max_index(), 3);
+    }
+
+    #[test]
+    fn step_info_finds_a_scalar_by_name_and_says_when_it_is_absent() {
+        let info = StepInfo {
+            success: None,
+            scalars: vec![("goal_dist", 0.25), ("touch", 1.0), ("goal_dist", 9.0)],
+        };
+        assert_eq!(info.scalar("touch"), Some(1.0));
+        assert_eq!(info.scalar("goal_dist"), Some(0.25));
+        assert_eq!(info.scalar("flight_steps"), None);
     }
 }

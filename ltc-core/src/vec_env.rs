@@ -34,10 +34,7 @@ pub struct EpisodeRecord {
 impl EpisodeRecord {
     /// The final step's scalar `name`, if the environment reports it.
     pub fn scalar(&self, name: &str) -> Option<f64> {
-        self.scalars
-            .iter()
-            .find(|(k, _)| *k == name)
-            .map(|&(_, v)| v)
+        crate::env::find_scalar(&self.scalars, name)
     }
 }
 

@@ -35,13 +35,6 @@ struct Outcome {
     ret: f32,
 }
 
-fn scalar(info: &ltc_core::StepInfo, name: &str) -> f64 {
-    info.scalars
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map_or(f64::NAN, |(_, v)| *v)
-}
-
 fn rollout(env: &mut CatchEnv, params: &[f32], obs: &mut [f32]) -> Outcome {
     env.reset(Some(1), obs).expect("reset");
     let goal = env.params().goal;
@@ -59,12 +52,12 @@ fn rollout(env: &mut CatchEnv, params: &[f32], obs: &mut [f32]) -> Outcome {
         ret += out.reward;
         let (p, _, v, _) = env.object_state().expect("object");
         best_dist = best_dist.min((p - goal).length());
-        let touching = scalar(&out.info, "touch_thrower") > 0.5;
+        let touching = out.info.scalar("touch_thrower").expect("touch_thrower") > 0.5;
         if was_touching && !touching {
             launch_speed = v.length();
         }
         was_touching = touching;
-        flight = flight.max(scalar(&out.info, "flight_steps") as usize);
+        flight = flight.max(out.info.scalar("flight_steps").expect("flight_steps") as usize);
         if out.terminated || out.truncated {
             break;
         }

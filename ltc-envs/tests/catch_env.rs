@@ -374,14 +374,7 @@ fn episodes_truncate_at_the_horizon_and_report_success_both_ways() {
         ret += f64::from(out.reward);
         assert!(!out.terminated, "step {t}");
         assert_eq!(out.truncated, t == 99, "step {t}");
-        let s = |n: &str| {
-            out.info
-                .scalars
-                .iter()
-                .find(|x| x.0 == n)
-                .map(|x| x.1)
-                .expect(n)
-        };
+        let s = |n: &str| out.info.scalar(n).expect(n);
         assert!((s("episode_return") - ret).abs() < 1e-6);
         assert_eq!(out.info.success, Some(ret >= 15.0));
         assert_eq!(

@@ -32,10 +32,7 @@ fn underarm(index: usize) -> CatchEnv {
 
 fn scalar(out: &StepOutcome, name: &str) -> f64 {
     out.info
-        .scalars
-        .iter()
-        .find(|s| s.0 == name)
-        .map(|s| s.1)
+        .scalar(name)
         .unwrap_or_else(|| panic!("no scalar {name}"))
 }
 
@@ -56,6 +53,7 @@ fn an_object_dropped_onto_the_catcher_flies_and_counts_as_caught() {
     let mut e = underarm(0);
     let mut obs = vec![0.0; e.spec().obs_dim];
     e.reset(Some(3), &mut obs).expect("reset");
+    let start = e.object_state().expect("object").0;
     let a = hold_start_joints(&e);
     let mut out = e.step(&a, &mut obs).expect("step");
     for _ in 0..4 {
@@ -64,6 +62,7 @@ fn an_object_dropped_onto_the_catcher_flies_and_counts_as_caught() {
     assert_eq!(scalar(&out, "touch_thrower"), 1.0, "resting on the thrower");
     assert_eq!(scalar(&out, "touch_catcher"), 0.0);
     assert_eq!(scalar(&out, "flight_steps"), 0.0);
+    assert_eq!(scalar(&out, "catcher_touched"), 0.0);
     // Lifted 12 cm above the goal along the catcher's palm normal and let fall: ~7 control steps in the air, then
     // it rests on the open palm.
     let palm = e.palm_bodies()[1];
@@ -88,6 +87,19 @@ fn an_object_dropped_onto_the_catcher_flies_and_counts_as_caught() {
     assert_eq!(scalar(&out, "touch_thrower"), 0.0);
     assert_eq!(scalar(&out, "success_return"), 1.0, "rested near the goal");
     assert_eq!(scalar(&out, "success_caught"), 1.0);
+    // It met the catcher at the goal: the whole way from its start.
+    assert_eq!(scalar(&out, "catcher_touched"), 1.0);
+    let at_goal = scalar(&out, "catch_goal_dist");
+    assert!(
+        at_goal < 0.08,
+        "first met the catcher {at_goal} m from the goal"
+    );
+    let travel = scalar(&out, "catch_travel");
+    let whole_way = f64::from((e.params().goal - start).length());
+    assert!(
+        (travel - whole_way).abs() <= at_goal + 0.01,
+        "travelled {travel} m of {whole_way}"
+    );
 }
 
 #[test]
@@ -116,6 +128,8 @@ fn an_object_held_on_the_thrower_never_counts_as_caught() {
         }
         assert_eq!(scalar(&out, "flight_steps"), 0.0, "step {t}");
         assert_eq!(scalar(&out, "success_caught"), 0.0, "step {t}");
+        assert_eq!(scalar(&out, "catcher_touched"), 0.0, "step {t}");
+        assert_eq!(scalar(&out, "catch_travel"), 0.0, "step {t}");
         if t == 19 {
             assert!(out.truncated, "ran to the time limit");
             assert_eq!(

@@ -242,10 +242,8 @@ fn dropped_on_underarm(objects: &ObjectsConfig, index: usize, face: Vector) -> (
         let out = e.step(&a, &mut obs).expect("step");
         flag = out
             .info
-            .scalars
-            .iter()
-            .find(|s| s.0 == "success_distance")
-            .map_or(0.0, |s| s.1);
+            .scalar("success_distance")
+            .expect("success_distance");
     }
     let d = e
         .object_state()

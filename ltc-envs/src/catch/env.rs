@@ -121,6 +121,8 @@ pub struct CatchEnv {
     episode_return: f64,
     /// This episode's contacts and flights (`success_caught`).
     flight: Flight,
+    /// The object's position when this episode started (`catch_travel`).
+    episode_start: Vector,
 }
 
 impl CatchEnv {
@@ -231,6 +233,7 @@ impl CatchEnv {
             steps: 0,
             episode_return: 0.0,
             flight: Flight::default(),
+            episode_start: Vector::ZERO,
         };
         env.set_object_colliders(nominal);
         env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
@@ -530,6 +533,7 @@ impl CatchEnv {
         self.steps = 0;
         self.episode_return = 0.0;
         self.flight = Flight::default();
+        self.episode_start = self.object_state()?.0;
         Ok(())
     }
 
@@ -546,6 +550,11 @@ impl CatchEnv {
             .caught(by_return, at_limit, self.cfg.success.min_flight_steps);
         let [touch_thrower, touch_catcher] = self.flight.last();
         let b = |x: bool| if x { 1.0 } else { 0.0 };
+        // Where the catcher first met the object: how far it had come from its start, how far it was from the
+        // goal (both 0 until the catcher touches it; `catcher_touched` says which).
+        let first_catch = self.flight.first_catch();
+        let catch_travel = first_catch.map_or(0.0, |p| (p - self.episode_start).length());
+        let catch_goal_dist = first_catch.map_or(0.0, |p| (p - self.params.goal).length());
         StepInfo {
             success: Some(success),
             scalars: vec![
@@ -563,6 +572,9 @@ impl CatchEnv {
                 ("touch_thrower", b(touch_thrower)),
                 ("touch_catcher", b(touch_catcher)),
                 ("success_caught", b(caught)),
+                ("catcher_touched", b(first_catch.is_some())),
+                ("catch_travel", f64::from(catch_travel)),
+                ("catch_goal_dist", f64::from(catch_goal_dist)),
             ],
         }
     }
@@ -612,13 +624,14 @@ impl CatchEnv {
         self.last_actions = a;
         self.simulate()?;
         self.steps += 1;
-        self.flight.record(object_touches(
+        let touch = object_touches(
             &self.world.narrow_phase,
             &self.world.colliders,
             &self.object.colliders,
-        ));
-        let cause = check_reset(&self.params.reset, &self.reset_state()?);
+        );
         let (pos, rot, _, _) = self.object_state()?;
+        self.flight.record(touch, pos);
+        let cause = check_reset(&self.params.reset, &self.reset_state()?);
         let inputs = RewardInputs {
             object_pos: pos,
             object_rot: rot,

@@ -1,8 +1,10 @@
-//! Which hands the object touches, and the longest flight of an episode: the measure behind `success_caught`,
-//! which tells a throw and a held catch from a hand-over or a drop (the paper's return threshold cannot: an object
-//! passed from hand to hand near the goal, or thrown near it and dropped late, earns what a catch earns).
+//! Which hands the object touches, the longest flight of an episode and where the catcher first met the object:
+//! the measures behind `success_caught` and `catch_travel`, which tell a throw and a held catch from a hand-over
+//! or a drop (the paper's return threshold cannot: an object passed from hand to hand near the goal, taken by a
+//! catcher that reaches over to the thrower, or thrown near the goal and dropped late, earns what a catch earns).
 
 use rapier3d::geometry::{ColliderHandle, ColliderSet, Group, NarrowPhase};
+use rapier3d::math::Vector;
 
 /// Whether any of `object` (the object's colliders) is in active contact with a collider of the thrower (collision
 /// group member 0) and of the catcher (member 1), as the narrow phase holds it after the last physics step.
@@ -38,19 +40,24 @@ pub(super) fn object_touches(
 ///
 /// A flight is a run of consecutive control steps that end with the object touching neither hand, counted only
 /// once the object has touched a hand in this episode (so an object dropped onto the thrower's palm at the start
-/// does not fly). Contacts are read at the end of each control step, not at every physics substep.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// does not fly). Contacts are read at the end of each control step, not at every physics substep. The record
+/// also keeps the object's position at its first contact with the catcher.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(super) struct Flight {
     touched: bool,
     run: usize,
     longest: usize,
     last: [bool; 2],
+    first_catch: Option<Vector>,
 }
 
 impl Flight {
-    /// Records one control step's contacts `[thrower, catcher]`.
-    pub(super) fn record(&mut self, touch: [bool; 2]) {
+    /// Records one control step's contacts `[thrower, catcher]` and the object's position after the step.
+    pub(super) fn record(&mut self, touch: [bool; 2], object_pos: Vector) {
         self.last = touch;
+        if touch[1] && self.first_catch.is_none() {
+            self.first_catch = Some(object_pos);
+        }
         if touch[0] || touch[1] {
             self.touched = true;
             self.run = 0;
@@ -70,6 +77,11 @@ impl Flight {
         self.last
     }
 
+    /// The object's position at the end of the first control step in which it touched the catcher, if it has.
+    pub(super) fn first_catch(&self) -> Option<Vector> {
+        self.first_catch
+    }
+
     /// Whether an episode with this record, a return at the threshold (`by_return`) and `at_limit` (it ran to
     /// its time limit, no reset rule fired) counts as caught: a flight of at least `min_steps`, and at the last
     /// step the object on the catcher and off the thrower.
@@ -87,10 +99,11 @@ mod tests {
     const CATCHER: [bool; 2] = [false, true];
     const BOTH: [bool; 2] = [true, true];
 
+    /// Records `steps`, the object at x = the step's index.
     fn run(steps: &[[bool; 2]]) -> Flight {
         let mut f = Flight::default();
-        for &s in steps {
-            f.record(s);
+        for (i, &s) in steps.iter().enumerate() {
+            f.record(s, Vector::new(i as f32, 0.0, 0.0));
         }
         f
     }
@@ -135,6 +148,15 @@ mod tests {
         let f = run(&[THROWER, NONE, NONE, NONE, NONE]);
         assert_eq!(f.longest(), 4);
         assert!(!f.caught(true, true, 3));
+    }
+
+    #[test]
+    fn the_first_catch_is_where_the_catcher_first_touched_the_object() {
+        let f = run(&[THROWER, NONE, NONE, CATCHER, NONE, BOTH, CATCHER]);
+        assert_eq!(f.first_catch(), Some(Vector::new(3.0, 0.0, 0.0)));
+        let f = run(&[THROWER, BOTH, CATCHER]);
+        assert_eq!(f.first_catch(), Some(Vector::new(1.0, 0.0, 0.0)));
+        assert_eq!(run(&[THROWER, NONE, THROWER]).first_catch(), None);
     }
 
     #[test]
