@@ -121,8 +121,6 @@ pub struct CatchEnv {
     episode_return: f64,
     /// This episode's contacts and flights (`success_caught`).
     flight: Flight,
-    /// The object's position when this episode started (`catch_travel`).
-    episode_start: Vector,
 }
 
 impl CatchEnv {
@@ -233,7 +231,6 @@ impl CatchEnv {
             steps: 0,
             episode_return: 0.0,
             flight: Flight::default(),
-            episode_start: Vector::ZERO,
         };
         env.set_object_colliders(nominal);
         env.snapshot = Some(Snapshot::take(&env.world, &env.object.colliders));
@@ -532,8 +529,7 @@ impl CatchEnv {
         self.last_actions = [0.0; ACT_DIM];
         self.steps = 0;
         self.episode_return = 0.0;
-        self.flight = Flight::default();
-        self.episode_start = self.object_state()?.0;
+        self.flight = Flight::new(self.object_state()?.0);
         Ok(())
     }
 
@@ -553,7 +549,7 @@ impl CatchEnv {
         // Where the catcher first met the object: how far it had come from its start, how far it was from the
         // goal (both 0 until the catcher touches it; `catcher_touched` says which).
         let first_catch = self.flight.first_catch();
-        let catch_travel = first_catch.map_or(0.0, |p| (p - self.episode_start).length());
+        let catch_travel = self.flight.catch_travel().unwrap_or(0.0);
         let catch_goal_dist = first_catch.map_or(0.0, |p| (p - self.params.goal).length());
         StepInfo {
             success: Some(success),

@@ -41,9 +41,10 @@ pub(super) fn object_touches(
 /// A flight is a run of consecutive control steps that end with the object touching neither hand, counted only
 /// once the object has touched a hand in this episode (so an object dropped onto the thrower's palm at the start
 /// does not fly). Contacts are read at the end of each control step, not at every physics substep. The record
-/// also keeps the object's position at its first contact with the catcher.
+/// also keeps the object's position at the episode's start and at its first contact with the catcher.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(super) struct Flight {
+    start: Vector,
     touched: bool,
     run: usize,
     longest: usize,
@@ -52,6 +53,14 @@ pub(super) struct Flight {
 }
 
 impl Flight {
+    /// An empty record for an episode whose object starts at `start`.
+    pub(super) fn new(start: Vector) -> Self {
+        Self {
+            start,
+            ..Self::default()
+        }
+    }
+
     /// Records one control step's contacts `[thrower, catcher]` and the object's position after the step.
     pub(super) fn record(&mut self, touch: [bool; 2], object_pos: Vector) {
         self.last = touch;
@@ -82,6 +91,11 @@ impl Flight {
         self.first_catch
     }
 
+    /// How far the object had come from its start when the catcher first touched it, if it has.
+    pub(super) fn catch_travel(&self) -> Option<f32> {
+        self.first_catch.map(|p| (p - self.start).length())
+    }
+
     /// Whether an episode with this record, a return at the threshold (`by_return`) and `at_limit` (it ran to
     /// its time limit, no reset rule fired) counts as caught: a flight of at least `min_steps`, and at the last
     /// step the object on the catcher and off the thrower.
@@ -99,9 +113,9 @@ mod tests {
     const CATCHER: [bool; 2] = [false, true];
     const BOTH: [bool; 2] = [true, true];
 
-    /// Records `steps`, the object at x = the step's index.
+    /// Records `steps`, the object starting at x = -1 and at x = the step's index after each step.
     fn run(steps: &[[bool; 2]]) -> Flight {
-        let mut f = Flight::default();
+        let mut f = Flight::new(Vector::new(-1.0, 0.0, 0.0));
         for (i, &s) in steps.iter().enumerate() {
             f.record(s, Vector::new(i as f32, 0.0, 0.0));
         }
@@ -154,9 +168,13 @@ mod tests {
     fn the_first_catch_is_where_the_catcher_first_touched_the_object() {
         let f = run(&[THROWER, NONE, NONE, CATCHER, NONE, BOTH, CATCHER]);
         assert_eq!(f.first_catch(), Some(Vector::new(3.0, 0.0, 0.0)));
+        assert_eq!(f.catch_travel(), Some(4.0));
         let f = run(&[THROWER, BOTH, CATCHER]);
         assert_eq!(f.first_catch(), Some(Vector::new(1.0, 0.0, 0.0)));
-        assert_eq!(run(&[THROWER, NONE, THROWER]).first_catch(), None);
+        assert_eq!(f.catch_travel(), Some(2.0));
+        let f = run(&[THROWER, NONE, THROWER]);
+        assert_eq!(f.first_catch(), None);
+        assert_eq!(f.catch_travel(), None);
     }
 
     #[test]
