@@ -89,6 +89,7 @@ fn an_object_dropped_onto_the_catcher_flies_and_counts_as_caught() {
     assert_eq!(scalar(&out, "success_caught"), 1.0);
     // It met the catcher at the goal: the whole way from its start.
     assert_eq!(scalar(&out, "catcher_touched"), 1.0);
+    assert_eq!(scalar(&out, "steps_since_catcher"), 0.0, "resting on it");
     let at_goal = scalar(&out, "catch_goal_dist");
     assert!(
         at_goal < 0.08,
@@ -130,6 +131,7 @@ fn an_object_held_on_the_thrower_never_counts_as_caught() {
         assert_eq!(scalar(&out, "success_caught"), 0.0, "step {t}");
         assert_eq!(scalar(&out, "catcher_touched"), 0.0, "step {t}");
         assert_eq!(scalar(&out, "catch_travel"), 0.0, "step {t}");
+        assert_eq!(scalar(&out, "steps_since_catcher"), 0.0, "step {t}");
         if t == 19 {
             assert!(out.truncated, "ran to the time limit");
             assert_eq!(

@@ -547,7 +547,8 @@ impl CatchEnv {
         let [touch_thrower, touch_catcher] = self.flight.last();
         let b = |x: bool| if x { 1.0 } else { 0.0 };
         // Where the catcher first met the object: how far it had come from its start, how far it was from the
-        // goal (both 0 until the catcher touches it; `catcher_touched` says which).
+        // goal; and the control steps since it last touched the catcher (all 0 until the catcher touches it;
+        // `catcher_touched` says which).
         let first_catch = self.flight.first_catch();
         let catch_travel = self.flight.catch_travel().unwrap_or(0.0);
         let catch_goal_dist = first_catch.map_or(0.0, |p| (p - self.params.goal).length());
@@ -571,6 +572,10 @@ impl CatchEnv {
                 ("catcher_touched", b(first_catch.is_some())),
                 ("catch_travel", f64::from(catch_travel)),
                 ("catch_goal_dist", f64::from(catch_goal_dist)),
+                (
+                    "steps_since_catcher",
+                    self.flight.since_catch().unwrap_or(0) as f64,
+                ),
             ],
         }
     }

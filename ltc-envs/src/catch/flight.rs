@@ -41,7 +41,8 @@ pub(super) fn object_touches(
 /// A flight is a run of consecutive control steps that end with the object touching neither hand, counted only
 /// once the object has touched a hand in this episode (so an object dropped onto the thrower's palm at the start
 /// does not fly). Contacts are read at the end of each control step, not at every physics substep. The record
-/// also keeps the object's position at the episode's start and at its first contact with the catcher.
+/// also keeps the object's position at the episode's start and at its first contact with the catcher, and the
+/// step of its latest contact with the catcher.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(super) struct Flight {
     start: Vector,
@@ -50,6 +51,10 @@ pub(super) struct Flight {
     longest: usize,
     last: [bool; 2],
     first_catch: Option<Vector>,
+    /// Control steps recorded so far.
+    steps: usize,
+    /// The latest of them (1-based) in which the object touched the catcher.
+    last_catch: Option<usize>,
 }
 
 impl Flight {
@@ -64,8 +69,12 @@ impl Flight {
     /// Records one control step's contacts `[thrower, catcher]` and the object's position after the step.
     pub(super) fn record(&mut self, touch: [bool; 2], object_pos: Vector) {
         self.last = touch;
-        if touch[1] && self.first_catch.is_none() {
-            self.first_catch = Some(object_pos);
+        self.steps += 1;
+        if touch[1] {
+            self.last_catch = Some(self.steps);
+            if self.first_catch.is_none() {
+                self.first_catch = Some(object_pos);
+            }
         }
         if touch[0] || touch[1] {
             self.touched = true;
@@ -89,6 +98,11 @@ impl Flight {
     /// The object's position at the end of the first control step in which it touched the catcher, if it has.
     pub(super) fn first_catch(&self) -> Option<Vector> {
         self.first_catch
+    }
+
+    /// Control steps since the object last touched the catcher (0 while it does), if it ever has.
+    pub(super) fn since_catch(&self) -> Option<usize> {
+        self.last_catch.map(|k| self.steps - k)
     }
 
     /// How far the object had come from its start when the catcher first touched it, if it has.
@@ -169,12 +183,23 @@ mod tests {
         let f = run(&[THROWER, NONE, NONE, CATCHER, NONE, BOTH, CATCHER]);
         assert_eq!(f.first_catch(), Some(Vector::new(3.0, 0.0, 0.0)));
         assert_eq!(f.catch_travel(), Some(4.0));
+        assert_eq!(f.since_catch(), Some(0));
         let f = run(&[THROWER, BOTH, CATCHER]);
         assert_eq!(f.first_catch(), Some(Vector::new(1.0, 0.0, 0.0)));
         assert_eq!(f.catch_travel(), Some(2.0));
         let f = run(&[THROWER, NONE, THROWER]);
         assert_eq!(f.first_catch(), None);
         assert_eq!(f.catch_travel(), None);
+        assert_eq!(f.since_catch(), None);
+    }
+
+    #[test]
+    fn an_object_bouncing_off_the_catcher_counts_the_steps_since_it_touched() {
+        let f = run(&[THROWER, NONE, CATCHER, NONE, NONE]);
+        assert_eq!(f.since_catch(), Some(2));
+        let f = run(&[THROWER, NONE, CATCHER, NONE, CATCHER, THROWER]);
+        assert_eq!(f.since_catch(), Some(1));
+        assert_eq!(f.first_catch(), Some(Vector::new(2.0, 0.0, 0.0)));
     }
 
     #[test]
