@@ -32,7 +32,9 @@ pub struct RunRow {
     pub final_eval_return_std: Option<f64>,
     /// Final evaluation success rate (catch tasks).
     pub final_eval_success_rate: Option<f64>,
-    /// Wall time of the invocation that wrote the manifest, seconds.
+    /// The run's training wall time in seconds, summed over every invocation that continued it: the last
+    /// `wall_s` of its `metrics.csv` (the runner's clock, carried in the checkpoints), or the manifest's (the
+    /// latest invocation's) while `metrics.csv` has no row.
     pub wall_s: f64,
     /// The revision that built the binary.
     pub git_revision: String,
@@ -59,6 +61,34 @@ fn checkpoint_steps(run: &Path) -> Result<Option<u64>> {
     let state = ltc_algos::load_run_state(&dir)
         .with_context(|| format!("reading the checkpoint in {}", dir.display()))?;
     Ok(state.map(|s| s.env_steps))
+}
+
+/// The last `wall_s` of `run`'s `metrics.csv`, if it has a row.
+fn metrics_wall_s(run: &Path) -> Result<Option<f64>> {
+    let p = run.join("metrics.csv");
+    if !p.exists() {
+        return Ok(None);
+    }
+    let mut rd = csv::Reader::from_path(&p).with_context(|| format!("reading {}", p.display()))?;
+    let col = rd
+        .headers()
+        .with_context(|| format!("reading {}", p.display()))?
+        .iter()
+        .position(|h| h == "wall_s")
+        .with_context(|| format!("{}: no wall_s column", p.display()))?;
+    let mut last = None;
+    for (i, rec) in rd.records().enumerate() {
+        let rec = rec.with_context(|| format!("reading {}", p.display()))?;
+        let v = rec.get(col).unwrap_or("");
+        last = Some(v.parse::<f64>().with_context(|| {
+            format!(
+                "{}: row {}: wall_s {v:?} is not a number",
+                p.display(),
+                i + 1
+            )
+        })?);
+    }
+    Ok(last)
 }
 
 fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
@@ -103,7 +133,7 @@ fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
                     final_eval_return_mean: m.final_eval_return_mean,
                     final_eval_return_std: m.final_eval_return_std,
                     final_eval_success_rate: m.final_eval_success_rate,
-                    wall_s: m.wall_s,
+                    wall_s: metrics_wall_s(&p)?.unwrap_or(m.wall_s),
                     git_revision: m.git_revision,
                 });
             }
@@ -204,6 +234,37 @@ mod tests {
             (rows[0].task.as_str(), rows[0].variant.as_str()),
             ("underarm", "exp")
         );
+        std::fs::remove_dir_all(&root).ok();
+    }
+
+    #[test]
+    fn the_wall_time_is_the_runs_across_its_invocations_not_the_last_ones() {
+        let root = std::env::temp_dir().join(format!("ltc-summary-wall-{}", std::process::id()));
+        let run = root.join("exp").join("seed_0");
+        std::fs::create_dir_all(&run).expect("mkdir");
+        std::fs::write(
+            run.join("config.resolved.toml"),
+            "[env]\nid = \"pendulum\"\n",
+        )
+        .expect("config");
+        let mut m = manifest::Manifest::start(0, "ltc-bench run x.toml".into(), 1, 0);
+        m.wall_s = 5.0;
+        manifest::write(&run.join("manifest.json"), &m).expect("manifest");
+        assert_eq!(
+            collect(&root).expect("collect")[0].wall_s,
+            5.0,
+            "no metrics.csv yet"
+        );
+        // A run resumed once: the runner's clock carries the first invocation's 120 s into the second's rows.
+        std::fs::write(
+            run.join("metrics.csv"),
+            "step,wall_s,return_mean\n1000,60.0,1.0\n2000,120.0,2.0\n3000,125.0,2.5\n",
+        )
+        .expect("metrics");
+        assert_eq!(collect(&root).expect("collect")[0].wall_s, 125.0);
+        std::fs::write(run.join("metrics.csv"), "step,wall_s\n1000,soon\n").expect("metrics");
+        let e = collect(&root).expect_err("a wall_s that is not a number");
+        assert!(format!("{e:#}").contains("wall_s \"soon\""), "{e:#}");
         std::fs::remove_dir_all(&root).ok();
     }
 }
