@@ -260,12 +260,14 @@ pub fn run_one(
     } else {
         None
     };
-    if let Some(s) = &resumed
-        && s.env_steps >= cfg.train.total_env_steps
-        && s.final_eval.is_some()
-        && let Some(m) = manifest::read(&dir.join("manifest.json"))
-    {
-        tracing::info!(dir = %dir.display(), "run already finished (remove its checkpoint/ to train it again)");
+    let finished = match &resumed {
+        Some(s) => s.env_steps >= cfg.train.total_env_steps && s.final_eval.is_some(),
+        None => {
+            cfg.train.resume && finished_without_checkpoint(&dir, cfg, opts.allow_budget_change)?
+        }
+    };
+    if finished && let Some(m) = manifest::read(&dir.join("manifest.json")) {
+        tracing::info!(dir = %dir.display(), "run already finished (train.resume=false trains it again)");
         if protocol::applies(cfg) && cfg.protocol.enabled {
             let cells = protocol::missing(cfg, &dir)?;
             if !cells.is_empty() {
@@ -371,6 +373,40 @@ pub fn run_one(
         &dir.join("learning_curve.png"),
     )?;
     Ok(m)
+}
+
+/// Whether `dir` holds a finished run without its `checkpoint/` (a committed run folder keeps `policy/` and drops
+/// the checkpoint): its manifest has the final evaluation and `policy/` is there. Such a run is reported, never
+/// trained again over its files; it is checked against `cfg` as a resume is, and a budget past the one it finished
+/// cannot be reached without the checkpoint, which is an input error.
+fn finished_without_checkpoint(
+    dir: &Path,
+    cfg: &ExperimentConfig,
+    allow_budget: bool,
+) -> Result<bool> {
+    let Some(m) = manifest::read(&dir.join("manifest.json")) else {
+        return Ok(false);
+    };
+    if m.final_eval_return_mean.is_none() || !dir.join(POLICY_DIR).is_dir() {
+        return Ok(false);
+    }
+    check_same_config(dir, cfg, allow_budget)?;
+    check_same_constants(dir, cfg)?;
+    if m.env_steps < cfg.train.total_env_steps {
+        return Err(InputError::new(
+            "train.total_env_steps",
+            format!(
+                "{} holds a run finished at {} env steps without its checkpoint/, so it cannot continue to {}: \
+                 restore the checkpoint, or train afresh in another --out (or with --set train.resume=false, which \
+                 rewrites its files)",
+                dir.display(),
+                m.env_steps,
+                cfg.train.total_env_steps
+            ),
+        )
+        .into());
+    }
+    Ok(true)
 }
 
 /// A finished run continued under a larger budget (`--allow-budget-change`): its `eval.csv` and `replay.gif` show

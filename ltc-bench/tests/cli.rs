@@ -267,6 +267,28 @@ fn a_finished_run_started_again_is_left_as_it_is() {
         summary.contains(&format!(",finished,{eval},")),
         "the summary repeats the finished run's evaluation: {summary}"
     );
+    // As committed (`policy/` kept, `checkpoint/` git-ignored): still finished, not trained again from zero.
+    std::fs::remove_dir_all(run.join("checkpoint")).expect("remove checkpoint");
+    let o = run_config("configs/smoke.toml", &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!([read("metrics.csv"), read("manifest.json")], before);
+    // A larger budget cannot be reached without the checkpoint: refused, nothing rewritten.
+    let o = run_with_flags(
+        "configs/smoke.toml",
+        &out,
+        &[
+            "--set",
+            "train.total_env_steps=4096",
+            "--allow-budget-change",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("train.total_env_steps") && text(&o).contains("without its checkpoint"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!([read("metrics.csv"), read("manifest.json")], before);
 }
 
 #[test]
