@@ -72,9 +72,9 @@ pub struct RunOptions<'a> {
     pub allow_budget_change: bool,
 }
 
-/// Refuses to resume `dir`'s checkpoint under a config that differs from the one it was written with
-/// (`config.resolved.toml`, a key added since at its legacy value: [`config::LEGACY_VALUES`]), listing the keys;
-/// `train.total_env_steps` may differ with `allow_budget`.
+/// Refuses to resume (or report as finished) `dir`'s run under a config that differs from the one it was written
+/// with (`config.resolved.toml`, a key added since at its legacy value: [`config::LEGACY_VALUES`]), listing the
+/// keys; `train.total_env_steps` may differ with `allow_budget`.
 fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
     let p = dir.join("config.resolved.toml");
     let Ok(text) = std::fs::read_to_string(&p) else {
@@ -98,7 +98,7 @@ fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> 
     Err(InputError::new(
         p.display().to_string(),
         format!(
-            "the checkpoint in {} was written under a different config; changed keys: {}. Resume with the \
+            "the run in {} was written under a different config; changed keys: {}. Resume with the \
              config that made it, start afresh with --set train.resume=false (its metrics.csv is rewritten), \
              or pass --allow-budget-change if only train.total_env_steps differs",
             dir.display(),
@@ -154,7 +154,7 @@ fn check_same_constants(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
     Err(InputError::new(
         p.display().to_string(),
         format!(
-            "the checkpoint in {} was written under other task constants than this binary resolves: {}. Resume \
+            "the run in {} was written under other task constants than this binary resolves: {}. Resume \
              it with a binary of the revision that wrote it ({}), or start afresh with --set train.resume=false",
             dir.display(),
             changes.join("; "),
