@@ -1,7 +1,8 @@
 //! Grid files: tasks × algorithm variants × seeds, each cell a normal run. A grid file has one `[grid]` table
 //! (and `[[grid.variants]]`); each variant names an ordinary experiment file, and a cell is that file with the
 //! grid's overrides applied, in this order: `grid.set`, the chosen scale's list, `env.id = <task>`, the variant's
-//! `set`, `experiment.name = <variant>` and `experiment.seeds = [<seed>]`, then the command line's `--set`.
+//! `set`, `experiment.name = <variant>` and `experiment.seeds = [<seed>]`, then the command line's `--set`; the
+//! cell's `experiment.description` is then the grid's (unless the command line sets one).
 //! Cell `K` is `(task, variant, seed)` in that nesting order (tasks outermost); its run folder is
 //! `<out>/<grid.name>/<task>/<variant>/seed_<seed>/`.
 
@@ -204,13 +205,18 @@ pub fn cells(
                 all.push(format!("experiment.name=\"{}\"", v.name));
                 all.push(format!("experiment.seeds=[{s}]"));
                 all.extend(sets.iter().cloned());
-                let cfg = config::load(&file, &all).map_err(|e| {
+                let mut cfg = config::load(&file, &all).map_err(|e| {
                     err(
                         path,
                         format!("variant `{}` ({}), seed {s}: {e}", v.name, file.display()),
                     )
                 })?;
                 let task = cfg.env.id.clone();
+                if !sets.iter().any(|k| k.starts_with("experiment.description")) {
+                    // The variant file's own description names its own task and budget, which the grid replaces.
+                    cfg.experiment.description =
+                        cell_description(&g.name, &v.name, &v.config, &task, scale, &cfg);
+                }
                 cells.push(Cell {
                     index: cells.len(),
                     out: out.join(&g.name).join(&task),
@@ -223,6 +229,29 @@ pub fn cells(
         }
     }
     Ok((g, cells))
+}
+
+/// What a cell is, for its `config.resolved.toml` and manifest: the grid, the variant and its file, the task,
+/// the seed and the budget.
+fn cell_description(
+    grid: &str,
+    variant: &str,
+    file: &Path,
+    task: &str,
+    scale: &str,
+    cfg: &ExperimentConfig,
+) -> String {
+    let seed = cfg.experiment.seeds.first().copied().unwrap_or_default();
+    let scale = if scale.is_empty() {
+        String::new()
+    } else {
+        format!(" (scale `{scale}`)")
+    };
+    format!(
+        "grid `{grid}`: variant `{variant}` ({}) on {task}, seed {seed}, {} env steps{scale}",
+        file.display(),
+        cfg.train.total_env_steps
+    )
 }
 
 #[cfg(test)]
@@ -267,6 +296,10 @@ mod tests {
         assert_eq!(all[2].config.experiment.seeds, [3]);
         assert!((all[2].config.algo.ppo.clip_eps - 0.25).abs() < 1e-7);
         assert_eq!(all[0].out, Path::new("out/g/pendulum"));
+        assert_eq!(
+            all[2].config.experiment.description,
+            "grid `g`: variant `b` (base.toml) on pendulum, seed 3, 1024 env steps (scale `quick`)"
+        );
         let (_, paper) = cells(
             &g,
             Path::new("o"),
