@@ -86,10 +86,11 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
     let revs: std::collections::BTreeSet<&str> =
         rows.iter().map(|r| r.git_revision.as_str()).collect();
     let mut s = format!(
-        "# {dir_name}: results beside the paper\n\nWritten by `ltc-bench report` from `summary.csv`: {} runs, {finished} finished; \
+        "# {dir_name}: results beside the paper\n\nWritten by `ltc-bench report` from `summary.csv`: {} run{}, {finished} finished; \
          revisions {}. Paper: {}. Success is the final deterministic evaluation's rate of episodes whose return is above the \
          task's threshold (15; 20 for Under2Overarm), META over the training objects, as the paper's tables.\n\n",
         rows.len(),
+        if rows.len() == 1 { "" } else { "s" },
         revs.into_iter().collect::<Vec<_>>().join(", "),
         p.citation
     );
