@@ -2,7 +2,7 @@
 //! (and `[[grid.variants]]`); each variant names an ordinary experiment file, and a cell is that file with the
 //! grid's overrides applied, in this order: `grid.set`, the chosen scale's list, `env.id = <task>`, the variant's
 //! `set`, `experiment.name = <variant>` and `experiment.seeds = [<seed>]`, then the command line's `--set`; the
-//! cell's `experiment.description` is then the grid's (unless the command line sets one).
+//! cell's `experiment.description` is then the grid's (unless one of those overrides sets it).
 //! Cell `K` is `(task, variant, seed)` in that nesting order (tasks outermost); its run folder is
 //! `<out>/<grid.name>/<task>/<variant>/seed_<seed>/`.
 
@@ -212,10 +212,10 @@ pub fn cells(
                     )
                 })?;
                 let task = cfg.env.id.clone();
-                if !sets.iter().any(|k| k.starts_with("experiment.description")) {
+                if !all.iter().any(|k| k.starts_with("experiment.description")) {
                     // The variant file's own description names its own task and budget, which the grid replaces.
                     cfg.experiment.description =
-                        cell_description(&g.name, &v.name, &v.config, &task, scale, &cfg);
+                        cell_description(&g.name, &v.name, &v.config, &task, s, scale, &cfg);
                 }
                 cells.push(Cell {
                     index: cells.len(),
@@ -238,10 +238,10 @@ fn cell_description(
     variant: &str,
     file: &Path,
     task: &str,
+    seed: u64,
     scale: &str,
     cfg: &ExperimentConfig,
 ) -> String {
-    let seed = cfg.experiment.seeds.first().copied().unwrap_or_default();
     let scale = if scale.is_empty() {
         String::new()
     } else {
