@@ -79,6 +79,11 @@ fn parse_value(raw: &str) -> toml::Value {
     }
 }
 
+/// The dotted key of a `KEY=VALUE` override, as `apply_set` reads it (`None` without `=`).
+pub fn set_key(set: &str) -> Option<&str> {
+    set.split_once('=').map(|(key, _)| key.trim())
+}
+
 /// Applies `KEY=VALUE` to a table, creating intermediate tables.
 fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
     let (key, raw) = set.split_once('=').ok_or_else(|| {
@@ -87,7 +92,8 @@ fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
             format!("`{set}` is not KEY=VALUE (for example algo.ppo.clip_eps=0.1)"),
         )
     })?;
-    let parts: Vec<&str> = key.trim().split('.').collect();
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(InputError::new(
             "--set",

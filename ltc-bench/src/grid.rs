@@ -212,10 +212,14 @@ pub fn cells(
                     )
                 })?;
                 let task = cfg.env.id.clone();
-                if !all.iter().any(|k| k.starts_with("experiment.description")) {
+                if !all
+                    .iter()
+                    .any(|k| config::set_key(k) == Some("experiment.description"))
+                {
                     // The variant file's own description names its own task and budget, which the grid replaces.
+                    let budget = cfg.train.total_env_steps;
                     cfg.experiment.description =
-                        cell_description(&g.name, &v.name, &v.config, &task, s, scale, &cfg);
+                        cell_description(&g.name, &v.name, &v.config, &task, s, scale, budget);
                 }
                 cells.push(Cell {
                     index: cells.len(),
@@ -240,7 +244,7 @@ fn cell_description(
     task: &str,
     seed: u64,
     scale: &str,
-    cfg: &ExperimentConfig,
+    budget: u64,
 ) -> String {
     let scale = if scale.is_empty() {
         String::new()
@@ -248,9 +252,8 @@ fn cell_description(
         format!(" (scale `{scale}`)")
     };
     format!(
-        "grid `{grid}`: variant `{variant}` ({}) on {task}, seed {seed}, {} env steps{scale}",
-        file.display(),
-        cfg.train.total_env_steps
+        "grid `{grid}`: variant `{variant}` ({}) on {task}, seed {seed}, {budget} env steps{scale}",
+        file.display()
     )
 }
 
