@@ -242,19 +242,11 @@ pub fn run_one(
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let ckpt = dir.join("checkpoint");
-    if cfg.train.resume {
-        recover_checkpoint(&ckpt)?;
-        if ckpt.is_dir() {
-            check_same_config(&dir, cfg, opts.allow_budget_change)?;
-            check_same_constants(&dir, cfg)?;
-            check_same_bits(&dir, cfg)?;
-        }
-    }
+    check_resumable(&dir, cfg, opts.allow_budget_change)?;
     let mut env = make_vec_env(cfg, seed, cfg.train.num_envs)?;
     let mut eval_env = make_vec_env(cfg, seed, cfg.eval.num_envs)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), env.num_envs(), seed)
         .map_err(|e| InputError::new("config", e.to_string()))?;
-    let metrics = dir.join("metrics.csv");
     let resumed = if cfg.train.resume {
         resume_from(agent.as_mut(), &ckpt)?
     } else {
@@ -268,20 +260,7 @@ pub fn run_one(
     };
     if finished && let Some(m) = manifest::read(&dir.join("manifest.json")) {
         tracing::info!(dir = %dir.display(), "run already finished (train.resume=false trains it again)");
-        if protocol::applies(cfg) && cfg.protocol.enabled {
-            let cells = protocol::missing(cfg, &dir)?;
-            if !cells.is_empty() {
-                tracing::info!(
-                    cells = cells.len(),
-                    "evaluating the protocol rows eval.csv lacks"
-                );
-                agent
-                    .load_policy(&dir.join(POLICY_DIR))
-                    .with_context(|| format!("loading {}", dir.join(POLICY_DIR).display()))?;
-                protocol::run(cfg, &cells, agent.as_mut(), seed, &dir)?;
-            }
-        }
-        write_replay(cfg, &dir, seed)?;
+        complete_finished(cfg, agent.as_mut(), &dir, seed)?;
         return Ok(m);
     }
     if let Some(s) = &resumed
@@ -293,14 +272,7 @@ pub fn run_one(
         &dir.join("config.resolved.toml"),
         config::to_toml(cfg).as_bytes(),
     )?;
-    let (state, mut recorder) = match resumed {
-        Some(state) => {
-            tracing::info!(step = state.env_steps, dir = %dir.display(), "resuming from checkpoint");
-            let rec = CsvRecorder::resume(&metrics, "step", state.env_steps as f64)?;
-            (state, rec)
-        }
-        None => (RunState::default(), CsvRecorder::create(&metrics)),
-    };
+    let (state, mut recorder) = open_metrics(&dir, resumed)?;
     let mut m = manifest::Manifest::start(
         seed,
         opts.command.into(),
@@ -309,23 +281,10 @@ pub fn run_one(
     );
     m.task_constants = task_constants(cfg);
     manifest::write(&dir.join("manifest.json"), &m)?;
-    let settings = RunSettings {
-        total_env_steps: cfg.train.total_env_steps,
-        eval_every_steps: cfg.train.eval_every_steps,
-        checkpoint_every_steps: cfg.train.checkpoint_every_steps,
-        log_every_steps: cfg.train.log_every_steps,
-        eval_episodes: cfg.eval.episodes,
-        eval_deterministic: cfg.eval.deterministic,
-        reset_at_checkpoints: cfg.experiment.deterministic,
-        keep_checkpoints: cfg.train.keep_checkpoints,
-    };
+    let settings = run_settings(cfg);
     let pb = progress_bar(cfg.train.total_env_steps, seed);
     pb.set_position(state.env_steps);
-    let mut on_progress = |p: &ltc_algos::Progress| {
-        pb.set_position(p.env_steps);
-        let r = p.return_mean.map_or("-".into(), |r| format!("{r:.1}"));
-        pb.set_message(format!("return {r}, {:.0} steps/s", p.env_steps_per_s));
-    };
+    let mut on_progress = show_progress(&pb);
     let t0 = Instant::now();
     let hooks = RunHooks {
         recorder: &mut recorder,
@@ -342,11 +301,11 @@ pub fn run_one(
         hooks,
     );
     pb.finish_and_clear();
+    m.end_utc = manifest::now_utc();
+    m.wall_s = t0.elapsed().as_secs_f64();
     let eval = match outcome {
         Ok(o) => o.final_eval,
         Err(e) => {
-            m.end_utc = manifest::now_utc();
-            m.wall_s = t0.elapsed().as_secs_f64();
             m.error = Some(e.to_string());
             if let Err(w) = manifest::write(&dir.join("manifest.json"), &m) {
                 tracing::warn!(error = %w, "could not record the failure in manifest.json");
@@ -354,25 +313,109 @@ pub fn run_one(
             return Err(e.into());
         }
     };
-    agent.save_policy(&dir.join(POLICY_DIR))?;
-    m.end_utc = manifest::now_utc();
-    m.wall_s = t0.elapsed().as_secs_f64();
     m.env_steps = cfg.train.total_env_steps.max(m.env_steps);
     m.final_eval_return_mean = Some(eval.return_mean);
     m.final_eval_return_std = Some(eval.return_std);
     m.final_eval_success_rate = eval.success_rate;
-    manifest::write(&dir.join("manifest.json"), &m)?;
+    write_final_products(cfg, agent.as_mut(), &dir, seed, &m)?;
+    Ok(m)
+}
+
+/// After training: the policy, the manifest with the final evaluation, the protocol's `eval.csv`, the replay and
+/// the learning curve.
+fn write_final_products(
+    cfg: &ExperimentConfig,
+    agent: &mut dyn ltc_core::Agent,
+    dir: &Path,
+    seed: u64,
+    m: &manifest::Manifest,
+) -> Result<()> {
+    agent.save_policy(&dir.join(POLICY_DIR))?;
+    manifest::write(&dir.join("manifest.json"), m)?;
     if protocol::applies(cfg) && cfg.protocol.enabled {
-        protocol::run(cfg, &protocol::cells(cfg), agent.as_mut(), seed, &dir)?;
+        protocol::run(cfg, &protocol::cells(cfg), agent, seed, dir)?;
     }
-    write_replay(cfg, &dir, seed)?;
-    let series = plot::read_series(&metrics, &format!("seed {seed}"))?;
+    write_replay(cfg, dir, seed)?;
+    let series = plot::read_series(&dir.join("metrics.csv"), &format!("seed {seed}"))?;
     plot::learning_curve(
         &[series],
         &format!("{} — seed {seed}", cfg.experiment.name),
         &dir.join("learning_curve.png"),
-    )?;
-    Ok(m)
+    )
+}
+
+/// With `train.resume`: completes an interrupted checkpoint write and refuses a checkpoint made under another
+/// config, other task constants or another numeric build.
+fn check_resumable(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
+    let ckpt = dir.join("checkpoint");
+    if cfg.train.resume {
+        recover_checkpoint(&ckpt)?;
+        if ckpt.is_dir() {
+            check_same_config(dir, cfg, allow_budget)?;
+            check_same_constants(dir, cfg)?;
+            check_same_bits(dir, cfg)?;
+        }
+    }
+    Ok(())
+}
+
+/// The state to start from and `metrics.csv`'s recorder: truncated after the checkpoint's step when resuming.
+fn open_metrics(dir: &Path, resumed: Option<RunState>) -> Result<(RunState, CsvRecorder)> {
+    let metrics = dir.join("metrics.csv");
+    Ok(match resumed {
+        Some(state) => {
+            tracing::info!(step = state.env_steps, dir = %dir.display(), "resuming from checkpoint");
+            let rec = CsvRecorder::resume(&metrics, "step", state.env_steps as f64)?;
+            (state, rec)
+        }
+        None => (RunState::default(), CsvRecorder::create(&metrics)),
+    })
+}
+
+/// The progress bar's update for each runner report.
+fn show_progress(pb: &ProgressBar) -> impl FnMut(&ltc_algos::Progress) + '_ {
+    move |p| {
+        pb.set_position(p.env_steps);
+        let r = p.return_mean.map_or("-".into(), |r| format!("{r:.1}"));
+        pb.set_message(format!("return {r}, {:.0} steps/s", p.env_steps_per_s));
+    }
+}
+
+/// The runner's settings from the config's `[train]` and `[eval]` tables.
+fn run_settings(cfg: &ExperimentConfig) -> RunSettings {
+    RunSettings {
+        total_env_steps: cfg.train.total_env_steps,
+        eval_every_steps: cfg.train.eval_every_steps,
+        checkpoint_every_steps: cfg.train.checkpoint_every_steps,
+        log_every_steps: cfg.train.log_every_steps,
+        eval_episodes: cfg.eval.episodes,
+        eval_deterministic: cfg.eval.deterministic,
+        reset_at_checkpoints: cfg.experiment.deterministic,
+        keep_checkpoints: cfg.train.keep_checkpoints,
+    }
+}
+
+/// A finished run run again: evaluates the protocol rows its `eval.csv` lacks and writes a missing replay.
+fn complete_finished(
+    cfg: &ExperimentConfig,
+    agent: &mut dyn ltc_core::Agent,
+    dir: &Path,
+    seed: u64,
+) -> Result<()> {
+    if protocol::applies(cfg) && cfg.protocol.enabled {
+        let cells = protocol::missing(cfg, dir)?;
+        if !cells.is_empty() {
+            tracing::info!(
+                cells = cells.len(),
+                "evaluating the protocol rows eval.csv lacks"
+            );
+            agent
+                .load_policy(&dir.join(POLICY_DIR))
+                .with_context(|| format!("loading {}", dir.join(POLICY_DIR).display()))?;
+            protocol::run(cfg, &cells, agent, seed, dir)?;
+        }
+    }
+    write_replay(cfg, dir, seed)
 }
 
 /// Whether `dir` holds a finished run without its `checkpoint/` (a committed run folder keeps `policy/` and drops

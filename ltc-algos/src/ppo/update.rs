@@ -8,7 +8,7 @@ use ltc_core::{CoreResult, EstimatorParams, RolloutBuffer, UpdateStats, minibatc
 use super::config::LrSchedule;
 use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, ppo_loss};
 use super::{ActorCritic, PpoAgent};
-use crate::nn::dense::clip_grad_norm;
+use crate::nn::dense::{Adam, clip_grad_norm};
 
 /// Rows `idx` of a row-major matrix with `width` columns, into `out`.
 pub(crate) fn gather_into(out: &mut Vec<f32>, data: &[f32], width: usize, idx: &[usize]) {
@@ -94,6 +94,27 @@ fn batch_stat_old_outputs(
         .collect()
 }
 
+/// Backward passes from the loss gradients, global norm clipping and one Adam step over actor, critic and log σ;
+/// returns the gradient norm before clipping.
+fn apply_grads(
+    model: &mut ActorCritic,
+    adam: &mut Adam,
+    lr: f64,
+    grads: &LossGrads,
+    max_grad_norm: f32,
+) -> CoreResult<f32> {
+    model.zero_grad();
+    model.actor.backward(&grads.d_mean, None);
+    model.critic.backward(&grads.d_values, None);
+    model.log_std_grad.copy_from_slice(&grads.d_log_std);
+    let (ap, ag) = model.actor.params_and_grads();
+    let (cp, cg) = model.critic.params_and_grads();
+    let (lp, lg) = (&mut model.log_std, &mut model.log_std_grad);
+    let norm = clip_grad_norm(&mut [&mut *ag, &mut *cg, &mut *lg], max_grad_norm);
+    adam.step(lr, &mut [(ap, &*ag), (cp, &*cg), (lp, &*lg)])?;
+    Ok(norm)
+}
+
 pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
     let cfg = agent.cfg.clone();
     let buf = &agent.buffer;
@@ -153,17 +174,7 @@ pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
                     cfg.lr_max,
                 );
             }
-            model.zero_grad();
-            model.actor.backward(&grads.d_mean, None);
-            model.critic.backward(&grads.d_values, None);
-            model.log_std_grad.copy_from_slice(&grads.d_log_std);
-            let (ap, ag) = model.actor.params_and_grads();
-            let (cp, cg) = model.critic.params_and_grads();
-            let (lp, lg) = (&mut model.log_std, &mut model.log_std_grad);
-            let norm = clip_grad_norm(&mut [&mut *ag, &mut *cg, &mut *lg], cfg.max_grad_norm);
-            agent
-                .adam
-                .step(agent.lr, &mut [(ap, &*ag), (cp, &*cg), (lp, &*lg)])?;
+            let norm = apply_grads(model, &mut agent.adam, agent.lr, &grads, cfg.max_grad_norm)?;
             sums.grad_norm += f64::from(norm);
             sums.policy += stats.policy_loss;
             sums.value += stats.value_loss;

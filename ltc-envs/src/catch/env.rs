@@ -5,7 +5,7 @@
 //! (`disturbance.rs`); with `env.objects.origin = "model"` it moves an object that would start inside a hand out of
 //! it (`start.rs`).
 
-use ltc_core::{Env, EnvError, EnvSpec, SeedStream, StepInfo, StepOutcome};
+use ltc_core::{EnvSpec, SeedStream, StepInfo};
 use rand::{RngExt, SeedableRng};
 use rapier3d::dynamics::{RigidBodyBuilder, RigidBodyHandle};
 use rapier3d::geometry::{
@@ -17,13 +17,13 @@ use rapier3d::pipeline::PhysicsWorld;
 use super::config::{CatchConfig, SuccessMetric};
 use super::disturbance::Disturbance;
 use super::error::{CatchError, CatchResult};
-use super::flight::{Flight, object_touches};
+use super::flight::Flight;
 use super::obs::{
     ACT_DIM, CONTROL_DT, FORCE_UNIT, HAND_ACTIONS, OBS_CLIP, ObsState, TORQUE_UNIT,
     clip_observation, equilibrium, layout, write_raw_observation,
 };
-use super::reset::{ResetState, check_reset};
-use super::reward::{RewardInputs, RewardParams, RewardTerms, reward_terms};
+use super::reset::ResetState;
+use super::reward::{RewardParams, RewardTerms};
 use super::sense::{hand_obs, palm_body};
 use super::start::start_lift;
 use super::task::TaskParams;
@@ -32,6 +32,8 @@ use crate::objects::{
     CatalogObject, MassDistribution, MassInertia, ObjectOrigin, ObjectParams, ObjectsConfig,
     sample_randomization,
 };
+
+mod step;
 
 /// Collision groups: hand `i` is in group `i` and collides with everything but itself (no self-contacts); the
 /// object (group 2) and the ground (group 3) collide with everything.
@@ -578,103 +580,5 @@ impl CatchEnv {
                 ),
             ],
         }
-    }
-}
-
-impl CatchEnv {
-    /// Starts an episode (reseeding the env's stream with `seed` when given) and writes its first observation.
-    /// Errors carry the task, object and step.
-    pub fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> CatchResult<()> {
-        if let Some(s) = seed {
-            self.rng = SeedStream::seed_from_u64(s);
-            if let Some(d) = &mut self.disturbance {
-                d.reseed(s);
-            }
-        }
-        self.reset_episode()
-            .and_then(|()| self.write_obs(obs, true))
-            .map_err(|e| self.in_context(e))
-    }
-
-    /// One control step: the 52 actions (each finite; clipped to [−1, 1] like Bi-DexHands' `clip_actions`), the
-    /// physics, the reset rules, the reward and the next observation. A non-finite action, a hand that cannot be
-    /// driven or read, a non-finite physics state, reward or observation value is an error with the task, object
-    /// and step; nothing is replaced by a number.
-    pub fn try_step(&mut self, action: &[f32], obs: &mut [f32]) -> CatchResult<StepOutcome> {
-        self.step_inner(action, obs).map_err(|e| self.in_context(e))
-    }
-
-    fn step_inner(&mut self, action: &[f32], obs: &mut [f32]) -> CatchResult<StepOutcome> {
-        if action.len() != ACT_DIM {
-            return Err(CatchError::Input(format!(
-                "expected {ACT_DIM} actions, got {}",
-                action.len()
-            )));
-        }
-        let mut a = [0.0; ACT_DIM];
-        for (i, (dst, &src)) in a.iter_mut().zip(action).enumerate() {
-            if !src.is_finite() {
-                return Err(CatchError::NonFiniteAction {
-                    index: i,
-                    value: src,
-                });
-            }
-            *dst = src.clamp(-1.0, 1.0);
-        }
-        self.apply_actions(&a)?;
-        self.last_actions = a;
-        self.simulate()?;
-        self.steps += 1;
-        let touch = object_touches(
-            &self.world.narrow_phase,
-            &self.world.colliders,
-            &self.object.colliders,
-        );
-        let (pos, rot, _, _) = self.object_state()?;
-        self.flight.record(touch, pos);
-        let cause = check_reset(&self.params.reset, &self.reset_state()?);
-        let inputs = RewardInputs {
-            object_pos: pos,
-            object_rot: rot,
-            goal_pos: self.params.goal,
-            goal_rot: self.goal_rot,
-            actions: &a,
-            failed: cause.is_some(),
-        };
-        let terms = reward_terms(&inputs, &self.reward);
-        if !terms.total.is_finite() {
-            return Err(CatchError::NonFinite {
-                what: format!("reward ({})", terms.total),
-            });
-        }
-        self.episode_return += f64::from(terms.total);
-        self.write_obs(obs, false)?;
-        let truncated = cause.is_none() && self.steps >= self.cfg.episode_length;
-        Ok(StepOutcome {
-            reward: terms.total,
-            terminated: cause.is_some(),
-            truncated,
-            info: self.info(&terms, cause.map_or(0, |c| c.code()), truncated),
-        })
-    }
-}
-
-impl Env for CatchEnv {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn variant(&self) -> Option<&str> {
-        Some(&self.object.source.name)
-    }
-
-    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), EnvError> {
-        self.try_reset(seed, obs)
-            .map_err(|e| EnvError::new(e.to_string()))
-    }
-
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
-        self.try_step(action, obs)
-            .map_err(|e| EnvError::new(e.to_string()))
     }
 }
