@@ -1,6 +1,7 @@
-//! `ltc-bench eval`: evaluates a finished run's policy (`<RUN_DIR>/policy/`, on the env rebuilt from its
-//! `config.resolved.toml`) or a reference policy (`--policy zero|random --task T`, the floors of every learning
-//! curve), deterministically, and prints one JSON line.
+//! `ltc-bench eval`: evaluates a finished run's policy (`<RUN_DIR>/policy/`; with `--checkpoint` its latest
+//! checkpoint, for a stopped run) on the env rebuilt from its `config.resolved.toml`, or a reference policy
+//! (`--policy zero|random --task T`, the floors of every learning curve), deterministically, and prints one JSON
+//! line.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +18,7 @@ use serde_json::json;
 
 use crate::config::{ExperimentConfig, InputError};
 use crate::protocol;
-use crate::run::{POLICY_DIR, make_vec_env};
+use crate::run::{CHECKPOINT_DIR, POLICY_DIR, make_vec_env};
 
 /// A reference policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -57,6 +58,10 @@ pub struct EvalArgs {
     /// and merge its rows into `<RUN_DIR>/eval.csv`.
     #[arg(long, requires = "run_dir", conflicts_with_all = ["object", "envs"])]
     pub protocol: bool,
+    /// Evaluate the policy of the run's latest checkpoint (`<RUN_DIR>/checkpoint/`) instead of its final
+    /// `policy/`: an unfinished or stopped run at its checkpoint's step.
+    #[arg(long, requires = "run_dir", conflicts_with = "protocol")]
+    pub checkpoint: bool,
     /// With `--protocol`: also evaluate META with the observation disturbance (`env.objects.disturbance`).
     #[arg(long, requires = "protocol")]
     pub disturbance: bool,
@@ -187,7 +192,7 @@ fn report(
         .collect();
     let finite = |x: f64| x.is_finite().then_some(x);
     let policy = match (&args.run_dir, args.policy) {
-        (Some(d), _) => d.join(POLICY_DIR).display().to_string(),
+        (Some(d), _) => policy_dir(d, args).display().to_string(),
         (None, Some(k)) => format!("{k:?}").to_lowercase(),
         (None, None) => String::new(),
     };
@@ -233,7 +238,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
     let envs = args.envs.unwrap_or(cfg.eval.num_envs).clamp(1, episodes);
     let mut env = make_vec_env(&cfg, args.seed, envs)?;
     let mut agent: Box<dyn Agent> = match &args.run_dir {
-        Some(dir) => load_run_agent(dir, &cfg, env.spec(), envs, args.seed)?,
+        Some(dir) => load_agent_from(&policy_dir(dir, args), &cfg, env.spec(), envs, args.seed)?,
         None => Box::new(Reference {
             kind: args.policy.unwrap_or(PolicyKind::Zero),
             obs_dim: env.spec().obs_dim,
@@ -290,6 +295,15 @@ fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
     write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }
 
+/// The folder `eval` loads the policy from: `<dir>/checkpoint/` with `--checkpoint`, else `<dir>/policy/`.
+fn policy_dir(dir: &Path, args: &EvalArgs) -> PathBuf {
+    dir.join(if args.checkpoint {
+        CHECKPOINT_DIR
+    } else {
+        POLICY_DIR
+    })
+}
+
 /// The run's trained agent (`cfg` its resolved config) with its final policy (`<dir>/policy/`) loaded, built for
 /// `envs` parallel envs of `spec`. Used by `eval`, `replay` and `render --policy`.
 pub fn load_run_agent(
@@ -299,17 +313,29 @@ pub fn load_run_agent(
     envs: usize,
     seed: u64,
 ) -> Result<Box<dyn Agent>> {
+    load_agent_from(&dir.join(POLICY_DIR), cfg, spec, envs, seed)
+}
+
+/// As [`load_run_agent`], from a policy or checkpoint folder `policy` (weights, normaliser; a checkpoint's
+/// optimiser state is not read).
+fn load_agent_from(
+    policy: &Path,
+    cfg: &ExperimentConfig,
+    spec: &EnvSpec,
+    envs: usize,
+    seed: u64,
+) -> Result<Box<dyn Agent>> {
     let mut a = build_agent(&cfg.algo, spec, envs, seed)
         .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
-    let policy = dir.join(POLICY_DIR);
     if !policy.is_dir() {
-        return Err(InputError::new(
-            policy.display().to_string(),
-            "no policy folder (a run writes it when it finishes)",
-        )
-        .into());
+        let why = if policy.ends_with(CHECKPOINT_DIR) {
+            "no checkpoint folder (a run writes one every train.checkpoint_every_steps)"
+        } else {
+            "no policy folder (a run writes it when it finishes; --checkpoint evaluates the latest checkpoint)"
+        };
+        return Err(InputError::new(policy.display().to_string(), why).into());
     }
-    a.load_policy(&policy)
+    a.load_policy(policy)
         .with_context(|| format!("loading {}", policy.display()))?;
     Ok(a)
 }

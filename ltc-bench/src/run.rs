@@ -203,6 +203,8 @@ fn check_same_bits(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
     Ok(())
 }
 
+/// The run's latest checkpoint, inside its folder (`ltc-bench eval --checkpoint` evaluates it).
+pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// The folder of a run that holds its final policy.
 pub const POLICY_DIR: &str = "policy";
 
@@ -241,7 +243,7 @@ pub fn run_one(
 ) -> Result<manifest::Manifest> {
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let ckpt = dir.join("checkpoint");
+    let ckpt = dir.join(CHECKPOINT_DIR);
     check_resumable(&dir, cfg, opts.allow_budget_change)?;
     let mut env = make_vec_env(cfg, seed, cfg.train.num_envs)?;
     let mut eval_env = make_vec_env(cfg, seed, cfg.eval.num_envs)?;
@@ -347,7 +349,7 @@ fn write_final_products(
 /// With `train.resume`: completes an interrupted checkpoint write and refuses a checkpoint made under another
 /// config, other task constants or another numeric build.
 fn check_resumable(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
-    let ckpt = dir.join("checkpoint");
+    let ckpt = dir.join(CHECKPOINT_DIR);
     if cfg.train.resume {
         recover_checkpoint(&ckpt)?;
         if ckpt.is_dir() {

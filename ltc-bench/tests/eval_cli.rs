@@ -131,6 +131,40 @@ fn a_finished_run_evaluates_without_its_checkpoint() {
 }
 
 #[test]
+fn a_run_without_its_policy_evaluates_from_its_checkpoint() {
+    // A finished run's last checkpoint holds the weights of its final policy: the same evaluation either way.
+    let dir = smoke_run("ckpt", 1800);
+    let d = dir.to_str().expect("path");
+    let from_policy = json_line(&run(&["eval", d, "--episodes", "4"]));
+    let from_ckpt = json_line(&run(&["eval", d, "--episodes", "4", "--checkpoint"]));
+    assert_eq!(from_ckpt["return_mean"], from_policy["return_mean"]);
+    assert!(
+        from_ckpt["policy"]
+            .as_str()
+            .is_some_and(|p| p.ends_with("checkpoint")),
+        "{from_ckpt}"
+    );
+    // A stopped run has no policy/: the plain evaluation names the folder and the flag; the checkpoint's works.
+    std::fs::remove_dir_all(dir.join("policy")).expect("remove policy");
+    let o = run(&["eval", d, "--episodes", "4"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("policy") && text(&o).contains("--checkpoint"),
+        "{}",
+        text(&o)
+    );
+    let again = json_line(&run(&["eval", d, "--episodes", "4", "--checkpoint"]));
+    assert_eq!(again["return_mean"], from_policy["return_mean"]);
+    std::fs::remove_dir_all(dir.join("checkpoint")).expect("remove checkpoint");
+    let o = run(&["eval", d, "--checkpoint"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("no checkpoint folder"), "{}", text(&o));
+    let o = run(&["eval", d, "--checkpoint", "--protocol"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(dir.join("../.."));
+}
+
+#[test]
 fn reference_policies_give_the_floors() {
     let zero = json_line(&run(&[
         "eval",
