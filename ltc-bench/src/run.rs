@@ -244,7 +244,7 @@ pub fn run_one(
     let dir = config::run_dir(out, cfg, seed);
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let ckpt = dir.join(CHECKPOINT_DIR);
-    check_resumable(&dir, cfg, opts.allow_budget_change)?;
+    check_resumable(&dir, &ckpt, cfg, opts.allow_budget_change)?;
     let mut env = make_vec_env(cfg, seed, cfg.train.num_envs)?;
     let mut eval_env = make_vec_env(cfg, seed, cfg.eval.num_envs)?;
     let mut agent = build_agent(&cfg.algo, env.spec(), env.num_envs(), seed)
@@ -348,10 +348,14 @@ fn write_final_products(
 
 /// With `train.resume`: completes an interrupted checkpoint write and refuses a checkpoint made under another
 /// config, other task constants or another numeric build.
-fn check_resumable(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
-    let ckpt = dir.join(CHECKPOINT_DIR);
+fn check_resumable(
+    dir: &Path,
+    ckpt: &Path,
+    cfg: &ExperimentConfig,
+    allow_budget: bool,
+) -> Result<()> {
     if cfg.train.resume {
-        recover_checkpoint(&ckpt)?;
+        recover_checkpoint(ckpt)?;
         if ckpt.is_dir() {
             check_same_config(dir, cfg, allow_budget)?;
             check_same_constants(dir, cfg)?;

@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 use ltc_core::write_atomic;
 
 use crate::manifest;
+use crate::run::{CHECKPOINT_DIR, POLICY_DIR};
 
 /// One run's line of `summary.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,7 +58,7 @@ fn env_id(dir: &Path) -> Result<String> {
 
 /// The env steps of `run`'s latest checkpoint (`checkpoint/`), if it has one.
 fn checkpoint_steps(run: &Path) -> Result<Option<u64>> {
-    let dir = run.join("checkpoint");
+    let dir = run.join(CHECKPOINT_DIR);
     let state = ltc_algos::load_run_state(&dir)
         .with_context(|| format!("reading the checkpoint in {}", dir.display()))?;
     Ok(state.map(|s| s.env_steps))
@@ -138,7 +139,7 @@ fn walk(root: &Path, dir: &Path, rows: &mut Vec<RunRow>) -> Result<()> {
                 });
             }
             (Some(_), None) => {}
-            (None, _) if name != "checkpoint" && name != "policy" && name != "logs" => {
+            (None, _) if name != CHECKPOINT_DIR && name != POLICY_DIR && name != "logs" => {
                 walk(root, &p, rows)?;
             }
             _ => {}
