@@ -16,6 +16,7 @@ use ltc_envs::objects::SplitSelection;
 use rand::RngExt;
 use serde_json::json;
 
+use crate::action_stats::{self, ActionTally};
 use crate::config::{ExperimentConfig, InputError};
 use crate::protocol;
 use crate::run::{CHECKPOINT_DIR, POLICY_DIR, make_vec_env};
@@ -82,6 +83,11 @@ pub struct EvalArgs {
     /// contacts, the success flags).
     #[arg(long, conflicts_with = "protocol")]
     pub episodes_csv: Option<PathBuf>,
+    /// Also tally the policy's actions before the env's clip, per action group (the catch tasks: each hand's base
+    /// force, base torque and joint targets; hand 0 throws), over every control step of the evaluation, and add
+    /// them to the JSON line as `actions`: mean, mean magnitude and the fraction outside the action bounds.
+    #[arg(long, conflicts_with = "protocol")]
+    pub action_stats: bool,
 }
 
 /// A policy that does not learn: zero or uniformly random actions.
@@ -247,8 +253,10 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
             rng: rng_for(args.seed, "reference-policy", 0),
         }),
     };
+    let spec = env.spec().clone();
+    let mut tally = ActionTally::new(agent.as_mut(), &spec);
     let records = evaluate_episodes(
-        agent.as_mut(),
+        &mut tally,
         &mut env,
         episodes,
         ActMode::Deterministic,
@@ -258,7 +266,11 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         write_episodes(path, &records)?;
     }
     let e = summarize(&records)?;
-    let line = serde_json::to_string(&report(&e, args, &cfg, envs))?;
+    let mut line = report(&e, args, &cfg, envs);
+    if args.action_stats {
+        line["actions"] = serde_json::to_value(tally.stats(&action_stats::groups(&spec)))?;
+    }
+    let line = serde_json::to_string(&line)?;
     use std::io::Write;
     writeln!(std::io::stdout().lock(), "{line}")?;
     Ok(())

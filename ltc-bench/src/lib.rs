@@ -6,6 +6,7 @@
 //! its own binary: register first (`ltc_algos::register_estimator`), then call [`cli_main`], and every command —
 //! `run`, `list`, `validate` — knows the new name (`examples/downstream`).
 
+mod action_stats;
 mod bench;
 mod cmd_bench_train;
 mod cmd_catch;
