@@ -42,6 +42,12 @@ pub struct PpoConfig {
     pub value_loss_coef: f32,
     /// Weight of the entropy bonus.
     pub entropy_coef: f32,
+    /// Weight of rl_games' bound loss on the policy means, Σ_j max(μ_j − b⁺_j, 0)² + min(μ_j − b⁻_j, 0)² averaged
+    /// over the minibatch, with soft bounds b± = centre ± 1.1 × half-width of the env's action bounds
+    /// ([`super::loss::bounds_loss`]). It pulls back means that drift past the bounds, where the env's clip hides
+    /// the exploration noise and the surrogate's gradient vanishes. 0 turns it off: our default, as Bi-DexHands'
+    /// PPO has none (IsaacGymEnvs' rl_games configs use 1e-4).
+    pub bounds_loss_coef: f32,
     /// Global gradient-norm clip over all parameters.
     pub max_grad_norm: f32,
     /// Adam's (initial) learning rate.
@@ -97,6 +103,7 @@ impl Default for PpoConfig {
             normalize_advantages: true,
             value_loss_coef: 2.0,
             entropy_coef: 0.0,
+            bounds_loss_coef: 0.0,
             max_grad_norm: 1.0,
             learning_rate: 3e-4,
             lr_schedule: LrSchedule::Adaptive,
@@ -128,6 +135,7 @@ impl PpoConfig {
         check_range(&k("gae_lambda"), self.gae_lambda, 0.0, 1.0)?;
         check_range(&k("value_loss_coef"), self.value_loss_coef, 0.0, 1e6)?;
         check_range(&k("entropy_coef"), self.entropy_coef, -1e6, 1e6)?;
+        check_range(&k("bounds_loss_coef"), self.bounds_loss_coef, 0.0, 1e6)?;
         check_positive(&k("max_grad_norm"), self.max_grad_norm)?;
         check_range(&k("learning_rate"), self.learning_rate, 1e-12, 1.0)?;
         check_positive(&k("desired_kl"), self.desired_kl)?;

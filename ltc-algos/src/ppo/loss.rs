@@ -205,6 +205,30 @@ pub fn ppo_loss(
     }
 }
 
+/// Margin of [`bounds_loss`]'s soft bounds past the action bounds, as a fraction of their half-width (rl_games'
+/// `soft_bound = 1.1` on actions in [−1, 1]).
+pub const SOFT_BOUND: f32 = 1.1;
+
+/// rl_games' bound loss `coef` · mean over rows of Σ_j max(μ_j − b⁺_j, 0)² + min(μ_j − b⁻_j, 0)², with
+/// b± = (high + low)/2 ± [`SOFT_BOUND`] · (high − low)/2 per action; adds its gradient to `d_mean` (`mean`'s
+/// layout) and returns the loss.
+pub fn bounds_loss(mean: &[f32], low: &[f32], high: &[f32], coef: f32, d_mean: &mut [f32]) -> f64 {
+    let a = low.len().max(1);
+    let rows = (mean.len() / a).max(1);
+    let scale = 2.0 * coef / rows as f32;
+    let mut sum = 0.0f64;
+    for (mu, dm) in mean.chunks_exact(a).zip(d_mean.chunks_exact_mut(a)) {
+        for j in 0..a {
+            let (c, h) = ((high[j] + low[j]) / 2.0, (high[j] - low[j]) / 2.0);
+            let over =
+                (mu[j] - (c + SOFT_BOUND * h)).max(0.0) + (mu[j] - (c - SOFT_BOUND * h)).min(0.0);
+            sum += f64::from(over * over);
+            dm[j] += scale * over;
+        }
+    }
+    f64::from(coef) * sum / rows as f64
+}
+
 /// Bi-DexHands' learning-rate rule: ÷1.5 above 2·target, ×1.5 below target/2, within `[lr_min, lr_max]`.
 pub fn adapt_lr(lr: f64, kl: f64, desired_kl: f64, lr_min: f64, lr_max: f64) -> f64 {
     if kl > 2.0 * desired_kl {

@@ -256,3 +256,49 @@ fn hand_written_gradient_matches_burn_autodiff() {
         );
     }
 }
+
+#[test]
+fn bounds_loss_on_hand_computed_numbers() {
+    // Bounds [-1, 1] and [0, 2]: soft bounds ±1.1 and [-0.1, 2.1].
+    let (low, high) = ([-1.0, 0.0], [1.0, 2.0]);
+    let mean = [1.5, 2.0, -1.3, -0.5];
+    // Excess past the soft bounds: 0.4, 0 (inside), -0.2, -0.4; Σ² = 0.36 over 2 rows.
+    let mut d = vec![1.0; 4];
+    let loss = bounds_loss(&mean, &low, &high, 0.5, &mut d);
+    assert!((loss - 0.5 * 0.36 / 2.0).abs() < 1e-7, "{loss}");
+    // 2 · coef / rows · excess, added to what was there.
+    let want = [1.2, 1.0, 0.9, 0.8];
+    for (g, w) in d.iter().zip(want) {
+        assert!((g - w).abs() < 1e-6, "{d:?}");
+    }
+    // Inside the soft bounds: no loss, no gradient.
+    let mut d = vec![0.0; 4];
+    assert_eq!(
+        bounds_loss(&[1.05, 2.05, -1.05, -0.05], &low, &high, 0.5, &mut d),
+        0.0
+    );
+    assert_eq!(d, vec![0.0; 4]);
+}
+
+#[test]
+fn bounds_loss_gradient_matches_finite_differences() {
+    let (low, high) = ([-1.0; 3], [1.0; 3]);
+    let mean = [1.7f32, -0.3, -2.2, 0.9, 1.3, -1.4];
+    let mut d = vec![0.0; 6];
+    bounds_loss(&mean, &low, &high, 0.3, &mut d);
+    let h = 1e-3f32;
+    for i in 0..6 {
+        let (mut up, mut down) = (mean, mean);
+        up[i] += h;
+        down[i] -= h;
+        let mut scratch = vec![0.0; 6];
+        let fd = (bounds_loss(&up, &low, &high, 0.3, &mut scratch)
+            - bounds_loss(&down, &low, &high, 0.3, &mut scratch))
+            / f64::from(2.0 * h);
+        assert!(
+            (fd as f32 - d[i]).abs() < 1e-4,
+            "index {i}: {fd} vs {}",
+            d[i]
+        );
+    }
+}

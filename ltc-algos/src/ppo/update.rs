@@ -6,7 +6,7 @@
 use ltc_core::{CoreResult, EstimatorParams, RolloutBuffer, UpdateStats, minibatch_indices};
 
 use super::config::LrSchedule;
-use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, ppo_loss};
+use super::loss::{LossCoefs, LossGrads, LossInputs, adapt_lr, bounds_loss, ppo_loss};
 use super::{ActorCritic, PpoAgent};
 use crate::nn::dense::{Adam, clip_grad_norm};
 
@@ -165,6 +165,10 @@ pub(crate) fn ppo_update(agent: &mut PpoAgent) -> CoreResult<UpdateStats> {
                 returns: &mb.returns,
             };
             let stats = ppo_loss(&inputs, &coefs, &mut grads, &mut mb.log_probs);
+            if cfg.bounds_loss_coef > 0.0 {
+                let (low, high) = (&agent.act_low, &agent.act_high);
+                bounds_loss(mean, low, high, cfg.bounds_loss_coef, &mut grads.d_mean);
+            }
             if cfg.lr_schedule == LrSchedule::Adaptive {
                 agent.lr = adapt_lr(
                     agent.lr,
