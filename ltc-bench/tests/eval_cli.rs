@@ -348,3 +348,54 @@ fn bench_train_from_a_config_times_one_and_two_thread_products() {
         text(&o)
     );
 }
+
+#[test]
+fn action_stats_tally_each_hands_groups_against_the_bounds() {
+    let args = [
+        "eval",
+        "--policy",
+        "random",
+        "--task",
+        "underarm",
+        "--object",
+        "apple",
+        "--episodes",
+        "2",
+        "--envs",
+        "2",
+    ];
+    assert!(
+        json_line(&run(&args)).get("actions").is_none(),
+        "only with --action-stats"
+    );
+    let mut with = args.to_vec();
+    with.push("--action-stats");
+    let j = json_line(&run(&with));
+    let groups = j["actions"].as_array().expect("actions");
+    let names: Vec<&str> = groups
+        .iter()
+        .map(|g| g["group"].as_str().expect("group"))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "hand0.base_force",
+            "hand0.base_torque",
+            "hand0.joint_targets",
+            "hand1.base_force",
+            "hand1.base_torque",
+            "hand1.joint_targets"
+        ]
+    );
+    for g in groups {
+        // Uniform in [-1, 1]: never outside, mean magnitude 1/2.
+        assert_eq!(g["outside_bounds"], 0.0, "{g}");
+        let m = g["mean_abs"].as_f64().expect("mean_abs");
+        assert!((0.4..0.6).contains(&m), "{g}");
+        let width = g["range"][1].as_u64().expect("end") - g["range"][0].as_u64().expect("start");
+        assert_eq!(
+            g["index_mean"].as_array().expect("index_mean").len() as u64,
+            width
+        );
+    }
+}
