@@ -171,7 +171,7 @@ mod tests {
         let mut inner = Fixed(vec![0.5, 2.0, -0.5, -1.5, 1.0, -3.0]);
         let s = spec(3);
         let mut t = ActionTally::new(&mut inner, &s);
-        t.act(&[0.0, 0.0], ActMode::Deterministic).unwrap();
+        t.act(&[0.0, 0.0], ActMode::Deterministic).expect("act");
         let g = t.stats(&[("a".into(), 0..1), ("b".into(), 1..3)]);
         assert_eq!(g[0].mean, -0.5);
         assert_eq!(g[0].mean_abs, 1.0);
