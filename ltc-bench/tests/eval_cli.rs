@@ -28,6 +28,25 @@ fn smoke_run(name: &str, total: u64) -> PathBuf {
     out.join("smoke/seed_0")
 }
 
+/// `eval` of the random policy on Underarm's apple, `episodes` episodes on 2 envs, then `extra`.
+fn random_apple<'a>(episodes: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "eval",
+        "--policy",
+        "random",
+        "--task",
+        "underarm",
+        "--object",
+        "apple",
+        "--episodes",
+        episodes,
+        "--envs",
+        "2",
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
 fn last_row(metrics: &Path) -> Vec<(String, String)> {
     let mut rd = csv::Reader::from_path(metrics).expect("metrics.csv");
     let h: Vec<String> = rd
@@ -212,21 +231,7 @@ fn episodes_csv_writes_one_row_per_episode_with_its_last_scalars() {
     std::fs::create_dir_all(&dir).expect("dir");
     let path = dir.join("episodes.csv");
     let p = path.to_str().expect("path");
-    let summary = json_line(&run(&[
-        "eval",
-        "--policy",
-        "random",
-        "--task",
-        "underarm",
-        "--object",
-        "apple",
-        "--episodes",
-        "4",
-        "--envs",
-        "2",
-        "--episodes-csv",
-        p,
-    ]));
+    let summary = json_line(&run(&random_apple("4", &["--episodes-csv", p])));
     let mut rd = csv::Reader::from_path(&path).expect("episodes.csv");
     let header: Vec<String> = rd
         .headers()
@@ -351,26 +356,13 @@ fn bench_train_from_a_config_times_one_and_two_thread_products() {
 
 #[test]
 fn action_stats_tally_each_hands_groups_against_the_bounds() {
-    let args = [
-        "eval",
-        "--policy",
-        "random",
-        "--task",
-        "underarm",
-        "--object",
-        "apple",
-        "--episodes",
-        "2",
-        "--envs",
-        "2",
-    ];
     assert!(
-        json_line(&run(&args)).get("actions").is_none(),
+        json_line(&run(&random_apple("2", &[])))
+            .get("actions")
+            .is_none(),
         "only with --action-stats"
     );
-    let mut with = args.to_vec();
-    with.push("--action-stats");
-    let j = json_line(&run(&with));
+    let j = json_line(&run(&random_apple("2", &["--action-stats"])));
     let groups = j["actions"].as_array().expect("actions");
     let names: Vec<&str> = groups
         .iter()
