@@ -254,21 +254,23 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
         }),
     };
     let spec = env.spec().clone();
-    let mut tally = ActionTally::new(agent.as_mut(), &spec);
-    let records = evaluate_episodes(
-        &mut tally,
-        &mut env,
-        episodes,
-        ActMode::Deterministic,
-        args.seed,
-    )?;
+    let mut run = |a: &mut dyn Agent| {
+        evaluate_episodes(a, &mut env, episodes, ActMode::Deterministic, args.seed)
+    };
+    let (records, actions) = if args.action_stats {
+        let mut tally = ActionTally::new(agent.as_mut(), &spec);
+        let records = run(&mut tally)?;
+        (records, Some(tally.stats(&action_stats::groups(&spec))))
+    } else {
+        (run(agent.as_mut())?, None)
+    };
     if let Some(path) = &args.episodes_csv {
         write_episodes(path, &records)?;
     }
     let e = summarize(&records)?;
     let mut line = report(&e, args, &cfg, envs);
-    if args.action_stats {
-        line["actions"] = serde_json::to_value(tally.stats(&action_stats::groups(&spec)))?;
+    if let Some(a) = actions {
+        line["actions"] = serde_json::to_value(a)?;
     }
     let line = serde_json::to_string(&line)?;
     use std::io::Write;
