@@ -216,14 +216,20 @@ pub fn bounds_loss(mean: &[f32], low: &[f32], high: &[f32], coef: f32, d_mean: &
     let a = low.len().max(1);
     let rows = (mean.len() / a).max(1);
     let scale = 2.0 * coef / rows as f32;
+    let soft: Vec<(f32, f32)> = low
+        .iter()
+        .zip(high)
+        .map(|(&l, &h)| {
+            let (c, w) = ((h + l) / 2.0, SOFT_BOUND * (h - l) / 2.0);
+            (c - w, c + w)
+        })
+        .collect();
     let mut sum = 0.0f64;
     for (mu, dm) in mean.chunks_exact(a).zip(d_mean.chunks_exact_mut(a)) {
-        for j in 0..a {
-            let (c, h) = ((high[j] + low[j]) / 2.0, (high[j] - low[j]) / 2.0);
-            let over =
-                (mu[j] - (c + SOFT_BOUND * h)).max(0.0) + (mu[j] - (c - SOFT_BOUND * h)).min(0.0);
+        for ((&m, g), &(lo, hi)) in mu.iter().zip(dm.iter_mut()).zip(&soft) {
+            let over = (m - hi).max(0.0) + (m - lo).min(0.0);
             sum += f64::from(over * over);
-            dm[j] += scale * over;
+            *g += scale * over;
         }
     }
     f64::from(coef) * sum / rows as f64
