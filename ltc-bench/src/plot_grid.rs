@@ -47,6 +47,9 @@ impl Axis {
 pub struct Band {
     /// Legend label.
     pub label: String,
+    /// The variant's place among every variant of the figure (first appearance), which picks its colour: one
+    /// variant has one colour in every panel and in `success.png`.
+    pub colour: usize,
     /// The points, by step.
     pub points: Vec<Point>,
 }
@@ -161,6 +164,7 @@ pub fn bands(root: &Path, rows: &[RunRow]) -> Result<Vec<(String, Vec<Band>)>> {
                 .collect();
             let hours = wall / f64::from(seeds.max(1)) / 3600.0;
             lines.push(Band {
+                colour: variant_colour(rows, &v),
                 label: format!(
                     "{v} ({seeds} seed{}, {hours:.2} h)",
                     if seeds == 1 { "" } else { "s" }
@@ -256,8 +260,8 @@ fn curves(panels: &[(String, Vec<Band>)], title: &str, axis: Axis, out: &Path) -
                 })
                 .label_style(("sans-serif", 13))
                 .draw()?;
-            for (i, l) in lines.iter().enumerate() {
-                let c = COLORS[i % COLORS.len()];
+            for l in lines {
+                let c = COLORS[l.colour % COLORS.len()];
                 let mut poly: Vec<(f64, f64)> = l
                     .points
                     .iter()
@@ -312,6 +316,20 @@ pub fn success_table(rows: &[RunRow]) -> Vec<(String, String, f64, f64, usize)> 
         .collect()
 }
 
+/// `variant`'s place among the variants of `rows` in order of first appearance: its colour in every figure.
+fn variant_colour(rows: &[RunRow], variant: &str) -> usize {
+    let mut seen: Vec<&str> = Vec::new();
+    for r in rows {
+        if r.variant == variant {
+            return seen.len();
+        }
+        if !seen.contains(&r.variant.as_str()) {
+            seen.push(&r.variant);
+        }
+    }
+    seen.len()
+}
+
 fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
     ensure_font();
     let table = success_table(rows);
@@ -354,7 +372,7 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
             .draw()?;
         let w = 0.8 / nv as f64;
         for (vi, v) in variants.iter().enumerate() {
-            let c = COLORS[vi % COLORS.len()];
+            let c = COLORS[variant_colour(rows, v) % COLORS.len()];
             let bars: Vec<_> = table.iter().filter(|r| r.1 == *v).collect();
             let x0 = |t: &str| {
                 tasks.iter().position(|x| *x == t).unwrap_or(0) as f64 + 0.1 + w * vi as f64
@@ -402,6 +420,38 @@ mod tests {
             "a malformed file is reported"
         );
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_variant_keeps_its_colour_in_every_panel() {
+        let row = |task: &str, variant: &str| RunRow {
+            run: format!("{task}/{variant}/seed_0"),
+            task: task.into(),
+            variant: variant.into(),
+            seed: 0,
+            env_steps: 1,
+            status: "finished".into(),
+            final_eval_return_mean: Some(1.0),
+            final_eval_return_std: Some(0.0),
+            final_eval_success_rate: Some(0.0),
+            wall_s: 1.0,
+            git_revision: "abc".into(),
+        };
+        // The second task has only the second variant: it draws in the second colour, not the first.
+        let rows = [
+            row("a", "ppo"),
+            row("a", "ltc"),
+            row("b", "ltc"),
+            row("b", "trpo"),
+        ];
+        let dir = std::env::temp_dir().join(format!("ltc-plot-colour-{}", std::process::id()));
+        let panels = bands(&dir, &rows).expect("runs without metrics have no points");
+        let colours: Vec<Vec<usize>> = panels
+            .iter()
+            .map(|(_, ls)| ls.iter().map(|l| l.colour).collect())
+            .collect();
+        assert_eq!(colours, vec![vec![0, 1], vec![1, 2]]);
+        assert_eq!(variant_colour(&rows, "trpo"), 2);
     }
 
     #[test]
