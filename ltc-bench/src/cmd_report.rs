@@ -121,10 +121,16 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
         let (rm, rs) = mean_std(&rets);
         let steps = runs.iter().map(|r| r.env_steps).max().unwrap_or(0);
         let paper = p.train_success(task, variant);
+        // One seed has no spread: its value alone, not "± 0.0".
+        let spread = |m: f64, sd: f64, digits: usize| match n {
+            1 => format!("{m:.digits$}"),
+            _ => format!("{m:.digits$} ± {sd:.digits$}"),
+        };
         s.push_str(&format!(
-            "| {task} | {variant} | {n} | {} | {} | {rm:.2} ± {rs:.2} | {} |\n",
+            "| {task} | {variant} | {n} | {} | {} | {} | {} |\n",
             crate::plot_grid::steps_label(steps as f64),
-            success.map_or("—".into(), |(m, sd)| format!("{m:.1} ± {sd:.1}")),
+            success.map_or("—".into(), |(m, sd)| spread(m, sd, 1)),
+            spread(rm, rs, 2),
             paper.map_or("—".into(), |x| format!("{x:.2}"))
         ));
         if let (Some(x), Some((m, _))) = (paper, success) {
@@ -288,7 +294,12 @@ mod tests {
             row("underarm", "ltc", 0, 0.9),
             row("underarm", "ppo", 0, 0.5),
         ];
-        assert!(render("g", &rows, &p).contains("the paper's ordering holds"));
+        let md = render("g", &rows, &p);
+        assert!(md.contains("the paper's ordering holds"), "{md}");
+        assert!(
+            md.contains("| underarm | ltc | 1 | 1M | 90.0 | 10.00 | 88.99 |"),
+            "one seed: no ± 0.0\n{md}"
+        );
         let rows = [
             row("underarm", "ppo", 0, 0.0),
             row("underarm", "ltc", 0, 0.0),
