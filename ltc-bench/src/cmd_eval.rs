@@ -339,8 +339,13 @@ fn load_agent_from(
     envs: usize,
     seed: u64,
 ) -> Result<Box<dyn Agent>> {
+    // The run folder's resolved config built `cfg`; `policy` is a folder inside that run folder.
+    let resolved = policy
+        .parent()
+        .unwrap_or(policy)
+        .join("config.resolved.toml");
     let mut a = build_agent(&cfg.algo, spec, envs, seed)
-        .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?;
+        .map_err(|e| InputError::new(resolved.display().to_string(), e.to_string()))?;
     if !policy.is_dir() {
         let why = if policy.ends_with(CHECKPOINT_DIR) {
             "no checkpoint folder (a run writes one every train.checkpoint_every_steps)"
@@ -383,7 +388,12 @@ fn run_protocol(args: &EvalArgs) -> Result<()> {
     let spec = cfg
         .env
         .build(args.seed, 0, cfg.eval.num_envs)
-        .map_err(|e| InputError::new("config.resolved.toml", e.to_string()))?
+        .map_err(|e| {
+            InputError::new(
+                dir.join("config.resolved.toml").display().to_string(),
+                e.to_string(),
+            )
+        })?
         .spec()
         .clone();
     let mut agent = load_run_agent(dir, &cfg, &spec, cfg.eval.num_envs, args.seed)?;

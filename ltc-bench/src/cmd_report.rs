@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use serde::Deserialize;
 
 use crate::config::InputError;
-use crate::plot_grid::{mean_std, success_table};
+use crate::plot_grid::{mean_std, mean_std_label, success_table};
 use crate::summary::{self, RunRow};
 
 /// Arguments of `ltc-bench report`.
@@ -121,16 +121,11 @@ pub fn render(dir_name: &str, rows: &[RunRow], p: &PaperTables) -> String {
         let (rm, rs) = mean_std(&rets);
         let steps = runs.iter().map(|r| r.env_steps).max().unwrap_or(0);
         let paper = p.train_success(task, variant);
-        // One seed has no spread: its value alone, not "± 0.0".
-        let spread = |m: f64, sd: f64, digits: usize| match n {
-            1 => format!("{m:.digits$}"),
-            _ => format!("{m:.digits$} ± {sd:.digits$}"),
-        };
         s.push_str(&format!(
             "| {task} | {variant} | {n} | {} | {} | {} | {} |\n",
             crate::plot_grid::steps_label(steps as f64),
-            success.map_or("—".into(), |(m, sd)| spread(m, sd, 1)),
-            spread(rm, rs, 2),
+            success.map_or("—".into(), |(m, sd)| mean_std_label(m, sd, n, 1)),
+            mean_std_label(rm, rs, n, 2),
             paper.map_or("—".into(), |x| format!("{x:.2}"))
         ));
         if let (Some(x), Some((m, _))) = (paper, success) {

@@ -62,6 +62,14 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
+/// `m ± sd` to `digits` decimals, or `m` alone when `n` (the number of seeds) is one: one seed has no spread.
+pub fn mean_std_label(m: f64, sd: f64, n: usize, digits: usize) -> String {
+    match n {
+        1 => format!("{m:.digits$}"),
+        _ => format!("{m:.digits$} ± {sd:.digits$}"),
+    }
+}
+
 /// One evaluation row of a run's `metrics.csv`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalRow {
@@ -407,6 +415,17 @@ fn success(rows: &[RunRow], title: &str, out: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_mean_std_label_drops_the_spread_of_one_seed_only() {
+        assert_eq!(mean_std_label(45.84, 0.0, 1, 1), "45.8");
+        assert_eq!(mean_std_label(20.7, 14.93, 3, 1), "20.7 ± 14.9");
+        assert_eq!(
+            mean_std_label(1.5, 0.0, 2, 2),
+            "1.50 ± 0.00",
+            "two equal seeds keep their zero spread"
+        );
+    }
 
     #[test]
     fn a_run_without_metrics_yet_has_no_points_and_a_broken_file_is_an_error() {

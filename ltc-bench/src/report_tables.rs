@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Result;
 
 use crate::cmd_report::PaperTables;
-use crate::plot_grid::mean_std;
+use crate::plot_grid::{mean_std, mean_std_label};
 use crate::plot_objects::Group;
 use crate::protocol;
 use crate::summary::RunRow;
@@ -137,10 +137,10 @@ fn cell_text(v: Option<&Vec<(f64, usize)>>) -> String {
         Some(v) => {
             let xs: Vec<f64> = v.iter().map(|x| x.0).collect();
             let (m, sd) = mean_std(&xs);
-            if xs.len() == 1 {
-                format!("{m:.1}")
-            } else {
-                format!("{m:.1} ± {sd:.1} ({} seeds)", xs.len())
+            let label = mean_std_label(m, sd, xs.len(), 1);
+            match xs.len() {
+                1 => label,
+                n => format!("{label} ({n} seeds)"),
             }
         }
     }
