@@ -19,7 +19,7 @@ use serde_json::json;
 use crate::action_stats::{self, ActionTally};
 use crate::config::{ExperimentConfig, InputError};
 use crate::protocol;
-use crate::run::{CHECKPOINT_DIR, POLICY_DIR, make_vec_env};
+use crate::run::{CHECKPOINT_DIR, POLICY_DIR, RESOLVED_CONFIG, make_vec_env};
 
 /// A reference policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -198,7 +198,7 @@ fn report(
         .collect();
     let finite = |x: f64| x.is_finite().then_some(x);
     let policy = match (&args.run_dir, args.policy) {
-        (Some(d), _) => policy_dir(d, args).display().to_string(),
+        (Some(d), _) => d.join(policy_folder(args)).display().to_string(),
         (None, Some(k)) => format!("{k:?}").to_lowercase(),
         (None, None) => String::new(),
     };
@@ -244,7 +244,7 @@ pub fn run_eval(args: &EvalArgs) -> Result<()> {
     let envs = args.envs.unwrap_or(cfg.eval.num_envs).clamp(1, episodes);
     let mut env = make_vec_env(&cfg, args.seed, envs)?;
     let mut agent: Box<dyn Agent> = match &args.run_dir {
-        Some(dir) => load_agent_from(&policy_dir(dir, args), &cfg, env.spec(), envs, args.seed)?,
+        Some(dir) => load_agent_from(dir, policy_folder(args), &cfg, env.spec(), envs, args.seed)?,
         None => Box::new(Reference {
             kind: args.policy.unwrap_or(PolicyKind::Zero),
             obs_dim: env.spec().obs_dim,
@@ -309,13 +309,13 @@ fn write_episodes(path: &Path, records: &[EpisodeRecord]) -> Result<()> {
     write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }
 
-/// The folder `eval` loads the policy from: `<dir>/checkpoint/` with `--checkpoint`, else `<dir>/policy/`.
-fn policy_dir(dir: &Path, args: &EvalArgs) -> PathBuf {
-    dir.join(if args.checkpoint {
+/// The folder of the run that `eval` loads the policy from: `checkpoint/` with `--checkpoint`, else `policy/`.
+fn policy_folder(args: &EvalArgs) -> &'static str {
+    if args.checkpoint {
         CHECKPOINT_DIR
     } else {
         POLICY_DIR
-    })
+    }
 }
 
 /// The run's trained agent (`cfg` its resolved config) with its final policy (`<dir>/policy/`) loaded, built for
@@ -327,34 +327,35 @@ pub fn load_run_agent(
     envs: usize,
     seed: u64,
 ) -> Result<Box<dyn Agent>> {
-    load_agent_from(&dir.join(POLICY_DIR), cfg, spec, envs, seed)
+    load_agent_from(dir, POLICY_DIR, cfg, spec, envs, seed)
 }
 
-/// As [`load_run_agent`], from a policy or checkpoint folder `policy` (weights, normaliser; a checkpoint's
+/// As [`load_run_agent`], from the run's policy or checkpoint folder `folder` (weights, normaliser; a checkpoint's
 /// optimiser state is not read).
 fn load_agent_from(
-    policy: &Path,
+    dir: &Path,
+    folder: &str,
     cfg: &ExperimentConfig,
     spec: &EnvSpec,
     envs: usize,
     seed: u64,
 ) -> Result<Box<dyn Agent>> {
-    // The run folder's resolved config built `cfg`; `policy` is a folder inside that run folder.
-    let resolved = policy
-        .parent()
-        .unwrap_or(policy)
-        .join("config.resolved.toml");
-    let mut a = build_agent(&cfg.algo, spec, envs, seed)
-        .map_err(|e| InputError::new(resolved.display().to_string(), e.to_string()))?;
+    let mut a = build_agent(&cfg.algo, spec, envs, seed).map_err(|e| {
+        InputError::new(
+            dir.join(RESOLVED_CONFIG).display().to_string(),
+            e.to_string(),
+        )
+    })?;
+    let policy = dir.join(folder);
     if !policy.is_dir() {
-        let why = if policy.ends_with(CHECKPOINT_DIR) {
+        let why = if folder == CHECKPOINT_DIR {
             "no checkpoint folder (a run writes one every train.checkpoint_every_steps)"
         } else {
             "no policy folder (a run writes it when it finishes; --checkpoint evaluates the latest checkpoint)"
         };
         return Err(InputError::new(policy.display().to_string(), why).into());
     }
-    a.load_policy(policy)
+    a.load_policy(&policy)
         .with_context(|| format!("loading {}", policy.display()))?;
     Ok(a)
 }
@@ -390,7 +391,7 @@ fn run_protocol(args: &EvalArgs) -> Result<()> {
         .build(args.seed, 0, cfg.eval.num_envs)
         .map_err(|e| {
             InputError::new(
-                dir.join("config.resolved.toml").display().to_string(),
+                dir.join(RESOLVED_CONFIG).display().to_string(),
                 e.to_string(),
             )
         })?

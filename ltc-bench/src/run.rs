@@ -76,7 +76,7 @@ pub struct RunOptions<'a> {
 /// with (`config.resolved.toml`, a key added since at its legacy value: [`config::LEGACY_VALUES`]), listing the
 /// keys; `train.total_env_steps` may differ with `allow_budget`.
 fn check_same_config(dir: &Path, cfg: &ExperimentConfig, allow_budget: bool) -> Result<()> {
-    let p = dir.join("config.resolved.toml");
+    let p = dir.join(RESOLVED_CONFIG);
     let Ok(text) = std::fs::read_to_string(&p) else {
         return Ok(());
     };
@@ -125,7 +125,7 @@ fn changed_constants(old: &manifest::Manifest, cfg: &ExperimentConfig) -> Vec<St
 /// `eval` and `replay`. Warns (it does not refuse) when the run trained under task constants other than the ones
 /// this binary resolves: the episodes, rewards and success flags are this binary's.
 pub fn load_run_config(dir: &Path, sets: &[String]) -> Result<ExperimentConfig> {
-    let cfg = config::load_resolved(&dir.join("config.resolved.toml"), sets)?;
+    let cfg = config::load_resolved(&dir.join(RESOLVED_CONFIG), sets)?;
     let changes = manifest::read(&dir.join("manifest.json"))
         .map_or_else(Vec::new, |old| changed_constants(&old, &cfg));
     if !changes.is_empty() {
@@ -207,6 +207,8 @@ fn check_same_bits(dir: &Path, cfg: &ExperimentConfig) -> Result<()> {
 pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// The folder of a run that holds its final policy.
 pub const POLICY_DIR: &str = "policy";
+/// The file of a run folder that holds the config it ran with, every default filled in.
+pub const RESOLVED_CONFIG: &str = "config.resolved.toml";
 
 /// Builds `count` environments from the config for the run seeded with `run_seed` (a catch env's per-env object
 /// mass derives from it, `env.objects.randomization.mass_distribution`).
@@ -270,10 +272,7 @@ pub fn run_one(
     {
         set_aside_final_products(&dir, s.env_steps)?;
     }
-    write_atomic(
-        &dir.join("config.resolved.toml"),
-        config::to_toml(cfg).as_bytes(),
-    )?;
+    write_atomic(&dir.join(RESOLVED_CONFIG), config::to_toml(cfg).as_bytes())?;
     let (state, mut recorder) = open_metrics(&dir, resumed)?;
     let mut m = manifest::Manifest::start(
         seed,

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use ltc_core::write_atomic;
 
 use crate::manifest;
-use crate::run::{CHECKPOINT_DIR, POLICY_DIR};
+use crate::run::{CHECKPOINT_DIR, POLICY_DIR, RESOLVED_CONFIG};
 
 /// One run's line of `summary.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,7 +44,7 @@ pub struct RunRow {
 const HEADER: &str = "run,task,variant,seed,env_steps,status,final_eval_return_mean,final_eval_return_std,final_eval_success_rate,wall_s,git_revision";
 
 fn env_id(dir: &Path) -> Result<String> {
-    let p = dir.join("config.resolved.toml");
+    let p = dir.join(RESOLVED_CONFIG);
     let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
     let t: toml::Table = text
         .parse()
